@@ -1,0 +1,736 @@
+//! # naps-ekf — the EKF-SLAM estimate of one hypothesis
+//!
+//! Each leaf of the NAPS hypothesis tree carries one full EKF-SLAM estimate:
+//! the robot pose and every feature it knows, with their joint Gaussian.
+//! [`SlamState`] is that estimate. It knows the motion model (pose
+//! compounding), the range–bearing measurement model and how to grow the map;
+//! it knows nothing of data association, hypotheses or scores — a caller
+//! says which feature a measurement belongs to, and the EKF does the algebra.
+//!
+//! ## State and covariance
+//!
+//! `x = [x, y, θ, f₁ₓ, f₁ᵧ, …, fₙₓ, fₙᵧ]`, dimension `3 + 2n`; feature `i`
+//! lives at offset [`feature_offset`]`(i) = 3 + 2i`. The covariance `P` is a
+//! dense column-major faer matrix, kept exactly symmetric after each step.
+//!
+//! ## The math, term by term
+//!
+//! | step | equation | function |
+//! |---|---|---|
+//! | predict | `x_r ← x_r ⊕ u`; `P_rr ← J₁P_rrJ₁ᵀ + J₂QJ₂ᵀ`; `P_rf ← J₁P_rf` | [`SlamState::predict`] |
+//! | predicted measurement | `ẑ = h(x_r, f_i)`, `H = [H_r 0 … H_f … 0]`, `S = HPHᵀ + R` | [`SlamState::predict_measurement`] |
+//! | joint innovation of pairings `(i₁,z₁)…(i_k,z_k)` | `ν = [z_a − ẑ_a]`, `S_J = H_J P H_Jᵀ + R_J`, `d² = νᵀS_J⁻¹ν` | [`SlamState::joint_innovation`] |
+//! | update (Joseph form) | `K = PH_JᵀS_J⁻¹`; `x ← x + Kν`; `P ← (I−KH)P(I−KH)ᵀ + KRKᵀ` | [`SlamState::update`] |
+//! | augment with a new feature | `f = g(x_r, z)`; `P_ff = G_rP_rrG_rᵀ + G_zRG_zᵀ`; `P_f· = G_rP_r·` | [`SlamState::augment`] |
+//! | posterior marginal without updating | `x_I + K_Iν`, `P_II − K_I S_J K_Iᵀ` | [`JointInnovation::posterior_marginal`] |
+//!
+//! ### Why the Joseph form is evaluated expanded
+//!
+//! `H` touches only the robot and the paired features, so `M = PHᵀ` costs
+//! `O(n·k)`. Expanding the Joseph form with `M`,
+//! `(I−KH)P(I−KH)ᵀ + KRKᵀ = P − KMᵀ − MKᵀ + K·S·Kᵀ`,
+//! keeps its defining property — for *any* gain `K = K* + E` the result is
+//! the optimal posterior plus the PSD term `E·S·Eᵀ`, so rounding in `K`
+//! cannot make `P` indefinite to first order — at `O(n²k)` instead of the
+//! `O(n³)` of forming `I − KH`. The result is symmetrised exactly.
+//!
+//! ## Errors, not panics
+//!
+//! A singular innovation covariance, a feature index out of range or a
+//! non-finite input is an [`EkfError`] value carrying the numbers; the state
+//! is left unchanged when an operation fails.
+
+use faer::Mat;
+use nalgebra::{Matrix3x2, SMatrix, SVector};
+use naps_geometry::sensor::{self, RangeBearing};
+use naps_geometry::{Gaussian2, GeometryError, Mat2, Mat2x3, Mat3, Pose2, Vec2, wrap_angle};
+
+mod small;
+
+/// Offset of feature `i` in the state vector.
+#[inline]
+pub const fn feature_offset(i: usize) -> usize {
+    3 + 2 * i
+}
+
+/// What can go wrong in the EKF; every variant carries the values that caused it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EkfError {
+    /// A geometric computation failed (e.g. a feature at the robot's position).
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+    /// A matrix that must be positive definite is not (e.g. an innovation covariance).
+    #[error("{what} is not positive definite (pivot {pivot} = {value:e} at dimension {dim})")]
+    NotPositiveDefinite {
+        /// Which matrix.
+        what: &'static str,
+        /// The failing Cholesky pivot.
+        pivot: usize,
+        /// Its value.
+        value: f64,
+        /// The matrix' dimension.
+        dim: usize,
+    },
+    /// A feature index beyond the map.
+    #[error("feature {feature} does not exist (the state has {n_features} features)")]
+    NoSuchFeature {
+        /// The index asked for.
+        feature: usize,
+        /// How many features there are.
+        n_features: usize,
+    },
+    /// The same feature paired twice in one joint innovation.
+    #[error("feature {feature} is paired with two measurements")]
+    DuplicateFeature {
+        /// The feature.
+        feature: usize,
+    },
+    /// An input or a result that must be finite is not.
+    #[error("{what} is not finite: {value}")]
+    NonFinite {
+        /// Which value.
+        what: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A covariance lost symmetry or has a negative variance.
+    #[error("covariance is not symmetric positive semi-definite: {detail}")]
+    BadCovariance {
+        /// What was found.
+        detail: String,
+    },
+}
+
+fn check_finite(what: &'static str, values: &[f64]) -> Result<(), EkfError> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(&value) => Err(EkfError::NonFinite { what, value }),
+        None => Ok(()),
+    }
+}
+
+/// A predicted measurement of one feature: `ẑ`, the two non-zero blocks of
+/// `H` and `S = HPHᵀ + R`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PredictedMeasurement {
+    /// The feature.
+    pub feature: usize,
+    /// `ẑ = h(x_r, f)`.
+    pub z_hat: RangeBearing,
+    /// `∂h/∂x_r`.
+    pub h_robot: Mat2x3,
+    /// `∂h/∂f`.
+    pub h_feature: Mat2,
+    /// `S = HPHᵀ + R`.
+    pub s: Mat2,
+}
+
+impl PredictedMeasurement {
+    /// The innovation `ν = z − ẑ` (bearing wrapped).
+    #[inline]
+    pub fn innovation(&self, z: &RangeBearing) -> Vec2 {
+        z.difference(&self.z_hat)
+    }
+
+    /// The squared Mahalanobis distance `νᵀS⁻¹ν` of measurement `z`
+    /// (the individual-compatibility statistic).
+    ///
+    /// # Errors
+    /// [`EkfError::NotPositiveDefinite`] when `S` is singular.
+    #[inline]
+    pub fn mahalanobis_sq(&self, z: &RangeBearing) -> Result<f64, EkfError> {
+        let nu = self.innovation(z);
+        let (a, b, c) = (self.s[(0, 0)], self.s[(0, 1)], self.s[(1, 1)]);
+        let det = a * c - b * b;
+        if !(a > 0.0 && det > 0.0) {
+            return Err(EkfError::NotPositiveDefinite {
+                what: "innovation covariance S",
+                pivot: if a > 0.0 { 1 } else { 0 },
+                value: if a > 0.0 { det } else { a },
+                dim: 2,
+            });
+        }
+        Ok((c * nu[0] * nu[0] - 2.0 * b * nu[0] * nu[1] + a * nu[1] * nu[1]) / det)
+    }
+}
+
+/// A pairing of a measurement with a feature of the state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pairing {
+    /// The feature index.
+    pub feature: usize,
+    /// The measurement.
+    pub z: RangeBearing,
+}
+
+/// The joint innovation of a set of pairings: everything the score, the
+/// joint-compatibility gate and the update need, computed once.
+#[derive(Debug, Clone)]
+pub struct JointInnovation {
+    pairings: Vec<PredictedMeasurement>,
+    /// `ν`, length `2k`.
+    nu: Vec<f64>,
+    /// `S_J`, `2k × 2k`, row-major.
+    s: Vec<f64>,
+    /// The lower Cholesky factor of `S_J`, row-major.
+    l: Vec<f64>,
+    /// `L⁻¹ν`.
+    whitened: Vec<f64>,
+    mahalanobis_sq: f64,
+    /// Dimension of the state this was computed against.
+    dim: usize,
+}
+
+impl JointInnovation {
+    /// The squared Mahalanobis distance `νᵀS_J⁻¹ν` (0 for no pairings).
+    #[inline]
+    pub fn mahalanobis_sq(&self) -> f64 {
+        self.mahalanobis_sq
+    }
+
+    /// Degrees of freedom `2k`.
+    #[inline]
+    pub fn dof(&self) -> usize {
+        self.nu.len()
+    }
+
+    /// Number of pairings `k`.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.pairings.len()
+    }
+
+    /// True when there are no pairings.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.pairings.is_empty()
+    }
+
+    /// The stacked innovation `ν`.
+    #[inline]
+    pub fn innovation(&self) -> &[f64] {
+        &self.nu
+    }
+
+    /// `S_J`, row-major `2k × 2k`.
+    #[inline]
+    pub fn innovation_covariance(&self) -> &[f64] {
+        &self.s
+    }
+
+    /// The pairings' predicted measurements, in order.
+    #[inline]
+    pub fn predicted(&self) -> &[PredictedMeasurement] {
+        &self.pairings
+    }
+
+    /// Row `i` of `M = P·H_Jᵀ` (length `2k`); `P` is symmetric, so this reads
+    /// column `i` of `P` at the robot and paired-feature rows only.
+    fn m_row(&self, state: &SlamState, i: usize, out: &mut [f64]) {
+        let col = state.cov.col_as_slice(i);
+        for (a, pm) in self.pairings.iter().enumerate() {
+            let fo = feature_offset(pm.feature);
+            for r in 0..2 {
+                let mut acc = 0.0;
+                for c in 0..3 {
+                    acc += col[c] * pm.h_robot[(r, c)];
+                }
+                acc += col[fo] * pm.h_feature[(r, 0)] + col[fo + 1] * pm.h_feature[(r, 1)];
+                out[2 * a + r] = acc;
+            }
+        }
+    }
+
+    /// The posterior mean and covariance of the state entries `indices`, as
+    /// [`SlamState::update`] would leave them, without touching the state:
+    /// `x_I + M_I S⁻¹ν` and `P_II − M_I S⁻¹ M_Iᵀ`, with `M_I` the rows `I` of
+    /// `PHᵀ`. Cost `O(|I|·k²)`, independent of the map size.
+    ///
+    /// # Errors
+    /// [`EkfError::BadCovariance`] when `state` is not the state this
+    /// innovation was computed from (dimension mismatch), or an index is out
+    /// of range.
+    pub fn posterior_marginal<const N: usize>(
+        &self,
+        state: &SlamState,
+        indices: &[usize; N],
+    ) -> Result<(SVector<f64, N>, SMatrix<f64, N, N>), EkfError> {
+        if state.dim() != self.dim {
+            return Err(EkfError::BadCovariance {
+                detail: format!("joint innovation computed for dimension {}, state has {}", self.dim, state.dim()),
+            });
+        }
+        if let Some(&bad) = indices.iter().find(|&&i| i >= state.dim()) {
+            return Err(EkfError::NoSuchFeature { feature: bad, n_features: state.n_features() });
+        }
+        let mut mean = SVector::<f64, N>::from_fn(|i, _| state.mean[indices[i]]);
+        let mut cov = SMatrix::<f64, N, N>::from_fn(|i, j| state.cov[(indices[i], indices[j])]);
+        let k2 = self.nu.len();
+        if k2 == 0 {
+            return Ok((mean, cov));
+        }
+        // W = L⁻¹ M_Iᵀ, column by column (one column per index).
+        let mut w = vec![0.0; k2 * N];
+        let mut row = vec![0.0; k2];
+        for (j, &i) in indices.iter().enumerate() {
+            self.m_row(state, i, &mut row);
+            small::forward_substitute(&self.l, k2, &mut row);
+            w[j * k2..(j + 1) * k2].copy_from_slice(&row);
+        }
+        for a in 0..N {
+            let wa = &w[a * k2..(a + 1) * k2];
+            mean[a] += wa.iter().zip(&self.whitened).map(|(x, y)| x * y).sum::<f64>();
+            for b in 0..=a {
+                let wb = &w[b * k2..(b + 1) * k2];
+                let d: f64 = wa.iter().zip(wb).map(|(x, y)| x * y).sum();
+                cov[(a, b)] -= d;
+                if a != b {
+                    cov[(b, a)] -= d;
+                }
+            }
+        }
+        Ok((mean, cov))
+    }
+}
+
+/// The EKF-SLAM estimate of one hypothesis (see the crate docs).
+#[derive(Debug, Clone)]
+pub struct SlamState {
+    mean: Vec<f64>,
+    cov: Mat<f64>,
+}
+
+impl SlamState {
+    /// A state with only the robot, `N(robot, robot_cov)`.
+    ///
+    /// # Errors
+    /// [`EkfError::NonFinite`] for non-finite inputs.
+    pub fn new(robot: Pose2, robot_cov: &Mat3) -> Result<Self, EkfError> {
+        check_finite("robot pose", &[robot.x, robot.y, robot.theta])?;
+        check_finite("robot covariance", robot_cov.as_slice())?;
+        let mut cov = Mat::<f64>::zeros(3, 3);
+        for i in 0..3 {
+            for j in 0..3 {
+                cov[(i, j)] = 0.5 * (robot_cov[(i, j)] + robot_cov[(j, i)]);
+            }
+        }
+        Ok(Self { mean: vec![robot.x, robot.y, wrap_angle(robot.theta)], cov })
+    }
+
+    /// Adds a feature known a priori, `N(m, Σ)`, uncorrelated with everything
+    /// else; returns its index.
+    ///
+    /// # Errors
+    /// [`EkfError::NonFinite`] for non-finite inputs.
+    pub fn add_prior_feature(&mut self, feature: &Gaussian2) -> Result<usize, EkfError> {
+        check_finite("a-priori feature mean", feature.mean.as_slice())?;
+        check_finite("a-priori feature covariance", feature.cov.as_slice())?;
+        let n = self.dim();
+        self.grow(n + 2);
+        self.mean.extend_from_slice(&[feature.mean[0], feature.mean[1]]);
+        for i in 0..2 {
+            for j in 0..2 {
+                self.cov[(n + i, n + j)] = 0.5 * (feature.cov[(i, j)] + feature.cov[(j, i)]);
+            }
+        }
+        Ok(self.n_features() - 1)
+    }
+
+    fn grow(&mut self, new_dim: usize) {
+        self.cov.resize_with(new_dim, new_dim, |_, _| 0.0);
+    }
+
+    /// State dimension `3 + 2n`.
+    #[inline]
+    pub fn dim(&self) -> usize {
+        self.mean.len()
+    }
+
+    /// Number of features `n`.
+    #[inline]
+    pub fn n_features(&self) -> usize {
+        (self.mean.len() - 3) / 2
+    }
+
+    /// The state mean.
+    #[inline]
+    pub fn mean(&self) -> &[f64] {
+        &self.mean
+    }
+
+    /// The joint covariance (a view).
+    #[inline]
+    pub fn covariance(&self) -> faer::MatRef<'_, f64> {
+        self.cov.as_ref()
+    }
+
+    /// The robot pose estimate.
+    #[inline]
+    pub fn robot(&self) -> Pose2 {
+        Pose2::new(self.mean[0], self.mean[1], self.mean[2])
+    }
+
+    /// The robot pose covariance.
+    #[inline]
+    pub fn robot_cov(&self) -> Mat3 {
+        Mat3::from_fn(|i, j| self.cov[(i, j)])
+    }
+
+    fn check_feature(&self, i: usize) -> Result<usize, EkfError> {
+        if i < self.n_features() {
+            Ok(feature_offset(i))
+        } else {
+            Err(EkfError::NoSuchFeature { feature: i, n_features: self.n_features() })
+        }
+    }
+
+    /// Feature `i`'s mean.
+    ///
+    /// # Errors
+    /// [`EkfError::NoSuchFeature`].
+    #[inline]
+    pub fn feature(&self, i: usize) -> Result<Vec2, EkfError> {
+        let o = self.check_feature(i)?;
+        Ok(Vec2::new(self.mean[o], self.mean[o + 1]))
+    }
+
+    /// Feature `i`'s marginal covariance.
+    ///
+    /// # Errors
+    /// [`EkfError::NoSuchFeature`].
+    #[inline]
+    pub fn feature_cov(&self, i: usize) -> Result<Mat2, EkfError> {
+        let o = self.check_feature(i)?;
+        Ok(Mat2::from_fn(|r, c| self.cov[(o + r, o + c)]))
+    }
+
+    /// The robot–feature cross-covariance `P_{r,f_i}` (3×2).
+    ///
+    /// # Errors
+    /// [`EkfError::NoSuchFeature`].
+    #[inline]
+    pub fn robot_feature_cov(&self, i: usize) -> Result<Matrix3x2<f64>, EkfError> {
+        let o = self.check_feature(i)?;
+        Ok(Matrix3x2::from_fn(|r, c| self.cov[(r, o + c)]))
+    }
+
+    /// The joint marginal of robot and feature `i`: mean `(x, y, θ, f_x, f_y)`
+    /// and its 5×5 covariance.
+    ///
+    /// # Errors
+    /// [`EkfError::NoSuchFeature`].
+    pub fn robot_feature_marginal(&self, i: usize) -> Result<(SVector<f64, 5>, SMatrix<f64, 5, 5>), EkfError> {
+        let o = self.check_feature(i)?;
+        let idx = [0, 1, 2, o, o + 1];
+        Ok((
+            SVector::<f64, 5>::from_fn(|r, _| self.mean[idx[r]]),
+            SMatrix::<f64, 5, 5>::from_fn(|r, c| self.cov[(idx[r], idx[c])]),
+        ))
+    }
+
+    /// Prediction by compounding with the commanded displacement `u` and its
+    /// noise covariance `q` (in the robot frame): `x_r ← x_r ⊕ u`,
+    /// `P_rr ← J₁P_rrJ₁ᵀ + J₂QJ₂ᵀ`, `P_rf ← J₁P_rf`.
+    ///
+    /// # Errors
+    /// [`EkfError::NonFinite`] for a non-finite `u` or `q` (the state is unchanged).
+    pub fn predict(&mut self, u: &Pose2, q: &Mat3) -> Result<(), EkfError> {
+        check_finite("control", &[u.x, u.y, u.theta])?;
+        check_finite("odometry covariance", q.as_slice())?;
+        let robot = self.robot();
+        let (j1, j2) = robot.compose_jacobians(u);
+        let next = robot.compose(u);
+        self.mean[0] = next.x;
+        self.mean[1] = next.y;
+        self.mean[2] = next.theta;
+        let prr = self.robot_cov();
+        let new_rr = j1 * prr * j1.transpose() + j2 * q * j2.transpose();
+        for i in 0..3 {
+            for j in 0..3 {
+                self.cov[(i, j)] = 0.5 * (new_rr[(i, j)] + new_rr[(j, i)]);
+            }
+        }
+        let n = self.dim();
+        for j in 3..n {
+            let col = self.cov.col_as_slice_mut(j);
+            let old = [col[0], col[1], col[2]];
+            for r in 0..3 {
+                col[r] = j1[(r, 0)] * old[0] + j1[(r, 1)] * old[1] + j1[(r, 2)] * old[2];
+            }
+        }
+        // Mirror the robot rows into the robot columns.
+        for c in 0..3 {
+            for j in 3..n {
+                let v = self.cov[(c, j)];
+                self.cov[(j, c)] = v;
+            }
+        }
+        Ok(())
+    }
+
+    /// The predicted measurement of feature `i` with measurement noise `r`.
+    ///
+    /// # Errors
+    /// [`EkfError::NoSuchFeature`]; [`EkfError::Geometry`] when the feature
+    /// sits at the robot's position.
+    pub fn predict_measurement(&self, i: usize, r: &Mat2) -> Result<PredictedMeasurement, EkfError> {
+        let o = self.check_feature(i)?;
+        let robot = self.robot();
+        let f = Vec2::new(self.mean[o], self.mean[o + 1]);
+        let (hr, hf) = sensor::observe_jacobians(&robot, &f)?;
+        let prr = self.robot_cov();
+        let prf = Matrix3x2::from_fn(|a, b| self.cov[(a, o + b)]);
+        let pff = Mat2::from_fn(|a, b| self.cov[(o + a, o + b)]);
+        let hprf = hr * prf * hf.transpose();
+        let s = hr * prr * hr.transpose() + hprf + hprf.transpose() + hf * pff * hf.transpose() + r;
+        let s = (s + s.transpose()) * 0.5;
+        Ok(PredictedMeasurement { feature: i, z_hat: sensor::observe(&robot, &f), h_robot: hr, h_feature: hf, s })
+    }
+
+    /// The joint innovation of a set of pairings (distinct features) with
+    /// per-measurement noise `r`. An empty set gives `d² = 0`.
+    ///
+    /// # Errors
+    /// [`EkfError::DuplicateFeature`], [`EkfError::NoSuchFeature`],
+    /// [`EkfError::NotPositiveDefinite`] when `S_J` cannot be factored.
+    pub fn joint_innovation(&self, pairings: &[Pairing], r: &Mat2) -> Result<JointInnovation, EkfError> {
+        for (a, p) in pairings.iter().enumerate() {
+            if pairings[..a].iter().any(|q| q.feature == p.feature) {
+                return Err(EkfError::DuplicateFeature { feature: p.feature });
+            }
+            check_finite("measurement", &[p.z.range, p.z.bearing])?;
+        }
+        let predicted =
+            pairings.iter().map(|p| self.predict_measurement(p.feature, r)).collect::<Result<Vec<_>, _>>()?;
+        self.joint_innovation_from(predicted, pairings)
+    }
+
+    /// As [`SlamState::joint_innovation`], reusing predicted measurements
+    /// already computed for the individual gates (`predicted[a]` must be the
+    /// prediction of `pairings[a].feature` against this state).
+    ///
+    /// # Errors
+    /// As [`SlamState::joint_innovation`].
+    pub fn joint_innovation_from(
+        &self,
+        predicted: Vec<PredictedMeasurement>,
+        pairings: &[Pairing],
+    ) -> Result<JointInnovation, EkfError> {
+        let k = pairings.len();
+        let k2 = 2 * k;
+        let mut nu = vec![0.0; k2];
+        let mut s = vec![0.0; k2 * k2];
+        for (a, (pm, p)) in predicted.iter().zip(pairings).enumerate() {
+            if pm.feature != p.feature {
+                return Err(EkfError::BadCovariance {
+                    detail: format!("prediction {a} is of feature {}, pairing of feature {}", pm.feature, p.feature),
+                });
+            }
+            let v = pm.innovation(&p.z);
+            nu[2 * a] = v[0];
+            nu[2 * a + 1] = v[1];
+            for r in 0..2 {
+                for c in 0..2 {
+                    s[(2 * a + r) * k2 + 2 * a + c] = pm.s[(r, c)];
+                }
+            }
+        }
+        // Off-diagonal blocks: S_ab = H_a P H_bᵀ over the robot and both features.
+        let prr = self.robot_cov();
+        for a in 0..k {
+            for b in 0..a {
+                let (pa, pb) = (&predicted[a], &predicted[b]);
+                let (oa, ob) = (feature_offset(pa.feature), feature_offset(pb.feature));
+                let p_r_fb = Matrix3x2::from_fn(|i, j| self.cov[(i, ob + j)]);
+                let p_fa_r = SMatrix::<f64, 2, 3>::from_fn(|i, j| self.cov[(oa + i, j)]);
+                let p_fa_fb = Mat2::from_fn(|i, j| self.cov[(oa + i, ob + j)]);
+                let block = pa.h_robot * prr * pb.h_robot.transpose()
+                    + pa.h_robot * p_r_fb * pb.h_feature.transpose()
+                    + pa.h_feature * p_fa_r * pb.h_robot.transpose()
+                    + pa.h_feature * p_fa_fb * pb.h_feature.transpose();
+                for r in 0..2 {
+                    for c in 0..2 {
+                        s[(2 * a + r) * k2 + 2 * b + c] = block[(r, c)];
+                        s[(2 * b + c) * k2 + 2 * a + r] = block[(r, c)];
+                    }
+                }
+            }
+        }
+        let l = small::cholesky(&s, k2).map_err(|(pivot, value)| EkfError::NotPositiveDefinite {
+            what: "joint innovation covariance S_J",
+            pivot,
+            value,
+            dim: k2,
+        })?;
+        let mut whitened = nu.clone();
+        small::forward_substitute(&l, k2, &mut whitened);
+        let mahalanobis_sq = whitened.iter().map(|v| v * v).sum();
+        check_finite("joint Mahalanobis distance", &[mahalanobis_sq])?;
+        Ok(JointInnovation { pairings: predicted, nu, s, l, whitened, mahalanobis_sq, dim: self.dim() })
+    }
+
+    /// The EKF update with a joint innovation computed against this state, in
+    /// Joseph form (see the crate docs). The covariance is symmetrised.
+    ///
+    /// # Errors
+    /// [`EkfError::BadCovariance`] when the innovation belongs to another
+    /// state, [`EkfError::NonFinite`] when the result is not finite (the
+    /// state is then unchanged).
+    pub fn update(&mut self, ji: &JointInnovation) -> Result<(), EkfError> {
+        if ji.dim != self.dim() {
+            return Err(EkfError::BadCovariance {
+                detail: format!("joint innovation computed for dimension {}, state has {}", ji.dim, self.dim()),
+            });
+        }
+        let k2 = ji.nu.len();
+        if k2 == 0 {
+            return Ok(());
+        }
+        let n = self.dim();
+        // M = P Hᵀ, column-major n × 2k: column (2a+r) = Σ_c P[:, c]·H_a[r, c].
+        let mut m = vec![0.0; n * k2];
+        for (a, pm) in ji.pairings.iter().enumerate() {
+            let fo = feature_offset(pm.feature);
+            for r in 0..2 {
+                let out = &mut m[(2 * a + r) * n..(2 * a + r + 1) * n];
+                for (c, h) in [(0, pm.h_robot[(r, 0)]), (1, pm.h_robot[(r, 1)]), (2, pm.h_robot[(r, 2)])]
+                    .into_iter()
+                    .chain([(fo, pm.h_feature[(r, 0)]), (fo + 1, pm.h_feature[(r, 1)])])
+                {
+                    if h != 0.0 {
+                        for (o, p) in out.iter_mut().zip(self.cov.col_as_slice(c)) {
+                            *o += h * p;
+                        }
+                    }
+                }
+            }
+        }
+        // K = M S⁻¹: each row of K solves S kᵀ = mᵀ (S symmetric).
+        let mut kmat = vec![0.0; n * k2];
+        let mut row = vec![0.0; k2];
+        for i in 0..n {
+            for c in 0..k2 {
+                row[c] = m[c * n + i];
+            }
+            small::cholesky_solve(&ji.l, k2, &mut row);
+            for c in 0..k2 {
+                kmat[c * n + i] = row[c];
+            }
+        }
+        // KS (≈ M, but the Joseph form wants the gain actually used).
+        let mut ks = vec![0.0; n * k2];
+        for c in 0..k2 {
+            for d in 0..k2 {
+                let sdc = ji.s[d * k2 + c];
+                if sdc != 0.0 {
+                    for i in 0..n {
+                        ks[c * n + i] += kmat[d * n + i] * sdc;
+                    }
+                }
+            }
+        }
+        // New mean.
+        let mut mean = self.mean.clone();
+        for c in 0..k2 {
+            let nu_c = ji.nu[c];
+            for i in 0..n {
+                mean[i] += kmat[c * n + i] * nu_c;
+            }
+        }
+        mean[2] = wrap_angle(mean[2]);
+        check_finite("updated mean", &mean)?;
+        // P ← P − K Mᵀ − M Kᵀ + (KS) Kᵀ, lower triangle then mirror.
+        let mut cov = self.cov.clone();
+        for j in 0..n {
+            let kj: Vec<f64> = (0..k2).map(|c| kmat[c * n + j]).collect();
+            let mj: Vec<f64> = (0..k2).map(|c| m[c * n + j]).collect();
+            let col = cov.col_as_slice_mut(j);
+            for i in j..n {
+                let mut d = 0.0;
+                for c in 0..k2 {
+                    let ki = kmat[c * n + i];
+                    d += -ki * mj[c] - m[c * n + i] * kj[c] + ks[c * n + i] * kj[c];
+                }
+                col[i] += d;
+            }
+        }
+        for j in 0..n {
+            for i in j + 1..n {
+                let v = cov[(i, j)];
+                cov[(j, i)] = v;
+            }
+        }
+        for i in 0..n {
+            let v = cov[(i, i)];
+            if !v.is_finite() {
+                return Err(EkfError::NonFinite { what: "updated covariance", value: v });
+            }
+        }
+        self.mean = mean;
+        self.cov = cov;
+        Ok(())
+    }
+
+    /// Augments the state with a new feature measured as `z` (noise `r`):
+    /// `f = g(x_r, z)`, `P_ff = G_rP_rrG_rᵀ + G_zRG_zᵀ`, `P_f· = G_rP_r·`.
+    /// Returns the new feature's index.
+    ///
+    /// # Errors
+    /// [`EkfError::NonFinite`] for a non-finite measurement.
+    pub fn augment(&mut self, z: &RangeBearing, r: &Mat2) -> Result<usize, EkfError> {
+        check_finite("measurement", &[z.range, z.bearing])?;
+        check_finite("measurement covariance", r.as_slice())?;
+        let robot = self.robot();
+        let f = sensor::inverse_observe(&robot, z);
+        let (gr, gz) = sensor::inverse_observe_jacobians(&robot, z);
+        let n = self.dim();
+        // P_f· = G_r P_r· for all existing columns (computed before growing).
+        let cross: Vec<[f64; 2]> = (0..n)
+            .map(|j| {
+                let col = self.cov.col_as_slice(j);
+                [
+                    gr[(0, 0)] * col[0] + gr[(0, 1)] * col[1] + gr[(0, 2)] * col[2],
+                    gr[(1, 0)] * col[0] + gr[(1, 1)] * col[1] + gr[(1, 2)] * col[2],
+                ]
+            })
+            .collect();
+        let prr = self.robot_cov();
+        let pff = gr * prr * gr.transpose() + gz * r * gz.transpose();
+        self.grow(n + 2);
+        self.mean.extend_from_slice(&[f[0], f[1]]);
+        for (j, c) in cross.iter().enumerate() {
+            for a in 0..2 {
+                self.cov[(n + a, j)] = c[a];
+                self.cov[(j, n + a)] = c[a];
+            }
+        }
+        for a in 0..2 {
+            for b in 0..2 {
+                self.cov[(n + a, n + b)] = 0.5 * (pff[(a, b)] + pff[(b, a)]);
+            }
+        }
+        Ok(self.n_features() - 1)
+    }
+
+    /// Checks that the covariance is exactly symmetric with finite,
+    /// non-negative variances.
+    ///
+    /// # Errors
+    /// [`EkfError::BadCovariance`] naming the first offending entry.
+    pub fn check_covariance(&self) -> Result<(), EkfError> {
+        let n = self.dim();
+        for j in 0..n {
+            let v = self.cov[(j, j)];
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(EkfError::BadCovariance { detail: format!("variance P[{j},{j}] = {v}") });
+            }
+            for i in j + 1..n {
+                if self.cov[(i, j)] != self.cov[(j, i)] {
+                    return Err(EkfError::BadCovariance {
+                        detail: format!("P[{i},{j}] = {} but P[{j},{i}] = {}", self.cov[(i, j)], self.cov[(j, i)]),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,266 @@
+//! Gaussian helpers: 2-D Gaussians and their ellipses, the Bhattacharyya
+//! coefficient, χ² quantiles.
+//!
+//! ## Bhattacharyya coefficient [4.1.2]
+//!
+//! For `N(μ₁, Σ₁)` and `N(μ₂, Σ₂)`, with `Σ = (Σ₁ + Σ₂)/2` and `Δ = μ₁ − μ₂`:
+//!
+//! ```text
+//! D_B = ⅛·Δᵀ Σ⁻¹ Δ + ½·ln( det Σ / √(det Σ₁ · det Σ₂) )        BC = exp(−D_B) ∈ (0, 1]
+//! ```
+//!
+//! [`bhattacharyya_coefficient`] computes it for any fixed dimension;
+//! [`bhattacharyya_coefficient_pose`] for robot poses, where the heading
+//! component of `Δ` is wrapped to `(−π, π]`. The log-determinants come from
+//! Cholesky factors, so nearly singular covariances lose no precision.
+//!
+//! ## Ellipses
+//!
+//! The level set `{x : (x−μ)ᵀΣ⁻¹(x−μ) ≤ k}` of a 2-D Gaussian is an ellipse
+//! with semi-axes `√(k·λᵢ)` along the eigenvectors of `Σ`; with
+//! `k = χ²₂(0.95) = −2·ln 0.05 ≈ 5.991` it holds 95 % of the mass.
+
+use crate::{GeometryError, Mat2, Pose2, Vec2, pose_difference};
+use nalgebra::{SMatrix, SVector};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+
+/// A Gaussian in the plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gaussian2 {
+    /// Mean, metres.
+    pub mean: Vec2,
+    /// Covariance, square metres (symmetric positive semi-definite).
+    pub cov: Mat2,
+}
+
+/// An ellipse: the level set of a 2-D Gaussian.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ellipse {
+    /// Centre.
+    pub center: Vec2,
+    /// Longer semi-axis, metres.
+    pub semi_major: f64,
+    /// Shorter semi-axis, metres.
+    pub semi_minor: f64,
+    /// Angle of the major axis, radians counter-clockwise from +x.
+    pub orientation: f64,
+}
+
+impl Gaussian2 {
+    /// A Gaussian from its mean and covariance, checked: finite entries, a
+    /// symmetric covariance (to 1e-9 relative) with non-negative eigenvalues.
+    ///
+    /// # Errors
+    /// [`GeometryError::NonFinite`] or [`GeometryError::NotPositiveDefinite`].
+    pub fn new(mean: Vec2, cov: Mat2) -> Result<Self, GeometryError> {
+        for (i, v) in mean.iter().chain(cov.iter()).enumerate() {
+            if !v.is_finite() {
+                return Err(GeometryError::NonFinite {
+                    what: if i < 2 { "Gaussian mean" } else { "Gaussian covariance" },
+                    value: *v,
+                });
+            }
+        }
+        let g = Self { mean, cov };
+        let scale = cov[(0, 0)].abs() + cov[(1, 1)].abs() + f64::MIN_POSITIVE;
+        if (cov[(0, 1)] - cov[(1, 0)]).abs() > 1e-9 * scale || g.min_eigenvalue() < -1e-12 * scale {
+            return Err(GeometryError::NotPositiveDefinite {
+                what: "Gaussian covariance",
+                determinant: cov.determinant(),
+                entries: cov.transpose().iter().copied().collect(),
+            });
+        }
+        Ok(g)
+    }
+
+    /// A Gaussian without checks (for hot loops whose inputs are already valid).
+    #[inline]
+    pub const fn new_unchecked(mean: Vec2, cov: Mat2) -> Self {
+        Self { mean, cov }
+    }
+
+    /// The eigenvalues `(λ_max, λ_min)` of the covariance (closed form for a
+    /// symmetric 2×2 matrix).
+    #[inline]
+    pub fn eigenvalues(&self) -> (f64, f64) {
+        let a = self.cov[(0, 0)];
+        let b = 0.5 * (self.cov[(0, 1)] + self.cov[(1, 0)]);
+        let c = self.cov[(1, 1)];
+        let m = 0.5 * (a + c);
+        let r = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+        (m + r, m - r)
+    }
+
+    /// The largest eigenvalue of the covariance.
+    #[inline]
+    pub fn max_eigenvalue(&self) -> f64 {
+        self.eigenvalues().0
+    }
+
+    /// The smallest eigenvalue of the covariance.
+    #[inline]
+    pub fn min_eigenvalue(&self) -> f64 {
+        self.eigenvalues().1
+    }
+
+    /// The ellipse `{x : (x−μ)ᵀΣ⁻¹(x−μ) ≤ k}`.
+    pub fn ellipse(&self, k: f64) -> Ellipse {
+        let (l1, l2) = self.eigenvalues();
+        let a = self.cov[(0, 0)];
+        let b = 0.5 * (self.cov[(0, 1)] + self.cov[(1, 0)]);
+        let c = self.cov[(1, 1)];
+        let orientation = 0.5 * (2.0 * b).atan2(a - c);
+        Ellipse {
+            center: self.mean,
+            semi_major: (k * l1.max(0.0)).sqrt(),
+            semi_minor: (k * l2.max(0.0)).sqrt(),
+            orientation,
+        }
+    }
+
+    /// The inverse covariance, with a singular covariance regularised by
+    /// `1e-12·(1 + trace)` on the diagonal.
+    #[inline]
+    pub fn information_regularized(&self) -> Mat2 {
+        let eps = 1e-12 * (1.0 + self.cov[(0, 0)].abs() + self.cov[(1, 1)].abs());
+        let a = self.cov[(0, 0)] + eps;
+        let b = 0.5 * (self.cov[(0, 1)] + self.cov[(1, 0)]);
+        let c = self.cov[(1, 1)] + eps;
+        let det = (a * c - b * b).max(eps * eps);
+        Mat2::new(c / det, -b / det, -b / det, a / det)
+    }
+
+    /// The squared Mahalanobis distance `(x−μ)ᵀΣ⁻¹(x−μ)`.
+    ///
+    /// # Errors
+    /// [`GeometryError::NotPositiveDefinite`] when `Σ` cannot be inverted.
+    pub fn mahalanobis_sq(&self, x: &Vec2) -> Result<f64, GeometryError> {
+        let inv = self.cov.try_inverse().ok_or_else(|| GeometryError::NotPositiveDefinite {
+            what: "Gaussian covariance",
+            determinant: self.cov.determinant(),
+            entries: self.cov.transpose().iter().copied().collect(),
+        })?;
+        let d = x - self.mean;
+        Ok(d.dot(&(inv * d)))
+    }
+
+    /// A lower-triangular `L` with `L·Lᵀ = Σ` for a positive semi-definite
+    /// `Σ`; tiny negative pivots from rounding are clamped to zero, so a
+    /// singular covariance (a line or a point mass) still maps standard
+    /// normal points onto its support.
+    #[inline]
+    pub fn cholesky_psd(&self) -> Mat2 {
+        let l11 = self.cov[(0, 0)].max(0.0).sqrt();
+        let b = 0.5 * (self.cov[(0, 1)] + self.cov[(1, 0)]);
+        let l21 = if l11 > 0.0 { b / l11 } else { 0.0 };
+        let l22 = (self.cov[(1, 1)] - l21 * l21).max(0.0).sqrt();
+        Mat2::new(l11, 0.0, l21, l22)
+    }
+
+    /// The density at `x` (regularised as [`Gaussian2::information_regularized`]).
+    pub fn density(&self, x: &Vec2) -> f64 {
+        let info = self.information_regularized();
+        let d = x - self.mean;
+        let det_info = info.determinant().max(0.0);
+        det_info.sqrt() / (2.0 * std::f64::consts::PI) * (-0.5 * d.dot(&(info * d))).exp()
+    }
+}
+
+/// The determinant by Gaussian elimination with partial pivoting (for error reports).
+fn determinant_by_elimination<const D: usize>(m: &SMatrix<f64, D, D>) -> f64 {
+    let mut a = *m;
+    let mut det = 1.0;
+    for k in 0..D {
+        let p = (k..D).max_by(|&i, &j| a[(i, k)].abs().total_cmp(&a[(j, k)].abs())).unwrap_or(k);
+        if a[(p, k)] == 0.0 {
+            return 0.0;
+        }
+        if p != k {
+            a.swap_rows(p, k);
+            det = -det;
+        }
+        det *= a[(k, k)];
+        for i in k + 1..D {
+            let f = a[(i, k)] / a[(k, k)];
+            for j in k..D {
+                a[(i, j)] -= f * a[(k, j)];
+            }
+        }
+    }
+    det
+}
+
+/// `ln det` and the inverse of a symmetric positive-definite matrix, by Cholesky.
+fn logdet_and_inverse<const D: usize>(
+    m: &SMatrix<f64, D, D>,
+    what: &'static str,
+) -> Result<(f64, SMatrix<f64, D, D>), GeometryError> {
+    let not_pd = || GeometryError::NotPositiveDefinite {
+        what,
+        determinant: determinant_by_elimination(m),
+        entries: m.transpose().iter().copied().collect(),
+    };
+    if m.iter().any(|v| !v.is_finite()) {
+        return Err(not_pd());
+    }
+    let sym = (m + m.transpose()) * 0.5;
+    let chol = sym.cholesky().ok_or_else(not_pd)?;
+    let logdet = 2.0 * chol.l_dirty().diagonal().iter().map(|v| v.ln()).sum::<f64>();
+    if !logdet.is_finite() {
+        return Err(not_pd());
+    }
+    Ok((logdet, chol.inverse()))
+}
+
+/// The Bhattacharyya coefficient of `N(μ₁, Σ₁)` and `N(μ₂, Σ₂)` given their
+/// mean difference `Δ = μ₁ − μ₂` (see the module docs).
+///
+/// # Errors
+/// [`GeometryError::NotPositiveDefinite`] when `Σ₁`, `Σ₂` or their average
+/// is not positive definite.
+pub fn bhattacharyya_coefficient<const D: usize>(
+    diff: &SVector<f64, D>,
+    cov1: &SMatrix<f64, D, D>,
+    cov2: &SMatrix<f64, D, D>,
+) -> Result<f64, GeometryError> {
+    let (ld1, _) = logdet_and_inverse(cov1, "first covariance of the Bhattacharyya coefficient")?;
+    let (ld2, _) = logdet_and_inverse(cov2, "second covariance of the Bhattacharyya coefficient")?;
+    let avg = (cov1 + cov2) * 0.5;
+    let (ld, inv) = logdet_and_inverse(&avg, "average covariance of the Bhattacharyya coefficient")?;
+    let db = 0.125 * diff.dot(&(inv * diff)) + 0.5 * (ld - 0.5 * (ld1 + ld2));
+    Ok((-db).exp().min(1.0))
+}
+
+/// The Bhattacharyya coefficient of two robot-pose Gaussians `(x, y, θ)`,
+/// with the heading difference wrapped to `(−π, π]`.
+///
+/// # Errors
+/// As [`bhattacharyya_coefficient`].
+pub fn bhattacharyya_coefficient_pose(
+    mean1: &Pose2,
+    cov1: &crate::Mat3,
+    mean2: &Pose2,
+    cov2: &crate::Mat3,
+) -> Result<f64, GeometryError> {
+    bhattacharyya_coefficient(&pose_difference(mean1, mean2), cov1, cov2)
+}
+
+/// The quantile `χ²_dof(p)`: the value a χ² variable with `dof` degrees of
+/// freedom stays below with probability `p` (`chi2_quantile(2, 0.95) ≈ 5.991`).
+///
+/// # Errors
+/// [`GeometryError::OutOfRange`] for `dof = 0` or `p` outside (0, 1).
+pub fn chi2_quantile(dof: usize, p: f64) -> Result<f64, GeometryError> {
+    if !(p > 0.0 && p < 1.0) {
+        return Err(GeometryError::OutOfRange { what: "χ² probability", value: p, rule: "must be within (0, 1)" });
+    }
+    let dist = ChiSquared::new(dof as f64).map_err(|_| GeometryError::OutOfRange {
+        what: "χ² degrees of freedom",
+        value: dof as f64,
+        rule: "must be ≥ 1",
+    })?;
+    if dof == 0 {
+        return Err(GeometryError::OutOfRange { what: "χ² degrees of freedom", value: 0.0, rule: "must be ≥ 1" });
+    }
+    Ok(dist.inverse_cdf(p))
+}

@@ -1,0 +1,70 @@
+//! Command-line front end: argument parsing, dispatch, exit codes.
+//!
+//! Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod config_cmd;
+mod world;
+
+/// A failure to report: the message is printed on stderr, the code is the exit code.
+#[derive(Debug)]
+pub(crate) struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    /// A usage or configuration error (exit code 2).
+    pub fn config(message: impl std::fmt::Display) -> Self {
+        Self { code: 2, message: message.to_string() }
+    }
+
+    /// A runtime failure (exit code 1).
+    pub fn runtime(message: impl std::fmt::Display) -> Self {
+        Self { code: 1, message: message.to_string() }
+    }
+}
+
+const AFTER_HELP: &str = "\
+Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error.
+
+With no --config, every command uses the embedded Table 4.1 baseline of the thesis
+(print it with `naps config --print`).";
+
+/// NAPS — negative and positive scoring for multi-hypothesis SLAM.
+///
+/// Simulates the thesis' AUV re-acquiring a mine in a regular field with a tree
+/// of data-association hypotheses, ranked by positive-only scoring (POS), by NAPS
+/// (which adds the evidence of features predicted in view but not seen), or by UMS.
+#[derive(Debug, Parser)]
+#[command(name = "naps", version, about, long_about, after_help = AFTER_HELP)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Sample one world and print its summary; optionally draw Figure 4-1 as SVG.
+    World(world::Args),
+    /// Print or check a configuration.
+    Config(config_cmd::Args),
+}
+
+/// Parses the arguments, runs the command, maps failures to exit codes.
+pub(crate) fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::World(args) => world::run(args),
+        Command::Config(args) => config_cmd::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("error: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}

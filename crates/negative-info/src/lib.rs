@@ -1,0 +1,1 @@
+//! naps-negative-info (shell)

@@ -1,0 +1,1 @@
+//! naps-scenario (shell)
