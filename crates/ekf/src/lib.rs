@@ -243,12 +243,14 @@ impl JointInnovation {
     /// The posterior mean and covariance of the state entries `indices`, as
     /// [`SlamState::update`] would leave them, without touching the state:
     /// `x_I + M_I S⁻¹ν` and `P_II − M_I S⁻¹ M_Iᵀ`, with `M_I` the rows `I` of
-    /// `PHᵀ`. Cost `O(|I|·k²)`, independent of the map size.
+    /// `PHᵀ` (the heading, state index 2, wrapped to `(−π, π]` as the update
+    /// wraps it). Cost `O(|I|·k²)`, independent of the map size.
     ///
     /// # Errors
     /// [`EkfError::BadCovariance`] when `state` is not the state this
-    /// innovation was computed from (dimension mismatch), or an index is out
-    /// of range.
+    /// innovation was computed from (dimension mismatch);
+    /// [`EkfError::NoSuchFeature`] when an index is out of range (its
+    /// `feature` field then carries the offending state index).
     pub fn posterior_marginal<const N: usize>(
         &self,
         state: &SlamState,
@@ -279,6 +281,10 @@ impl JointInnovation {
         for a in 0..N {
             let wa = &w[a * k2..(a + 1) * k2];
             mean[a] += wa.iter().zip(&self.whitened).map(|(x, y)| x * y).sum::<f64>();
+            // The heading is wrapped, as `SlamState::update` wraps it.
+            if indices[a] == 2 {
+                mean[a] = wrap_angle(mean[a]);
+            }
             for b in 0..=a {
                 let wb = &w[b * k2..(b + 1) * k2];
                 let d: f64 = wa.iter().zip(wb).map(|(x, y)| x * y).sum();
@@ -509,13 +515,25 @@ impl SlamState {
     /// prediction of `pairings[a].feature` against this state).
     ///
     /// # Errors
-    /// As [`SlamState::joint_innovation`].
+    /// As [`SlamState::joint_innovation`]; [`EkfError::BadCovariance`] when
+    /// `predicted` and `pairings` differ in length or in their features.
     pub fn joint_innovation_from(
         &self,
         predicted: Vec<PredictedMeasurement>,
         pairings: &[Pairing],
     ) -> Result<JointInnovation, EkfError> {
         let k = pairings.len();
+        if predicted.len() != k {
+            return Err(EkfError::BadCovariance {
+                detail: format!("{} predicted measurements for {k} pairings", predicted.len()),
+            });
+        }
+        for (a, pm) in predicted.iter().enumerate() {
+            self.check_feature(pm.feature)?;
+            if predicted[..a].iter().any(|q| q.feature == pm.feature) {
+                return Err(EkfError::DuplicateFeature { feature: pm.feature });
+            }
+        }
         let k2 = 2 * k;
         let mut nu = vec![0.0; k2];
         let mut s = vec![0.0; k2 * k2];

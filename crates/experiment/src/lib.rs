@@ -1,1 +1,47 @@
-//! naps-experiment (shell)
+//! # naps-experiment — missions, paired Monte Carlo runs, figures
+//!
+//! This crate flies the thesis' experiment [4.1]: a simulated AUV, a true
+//! world sampled by `naps-scenario`, a hypothesis tree from `naps-hypotheses`
+//! steering it, and the statistics that say whether NAPS re-acquires the
+//! target more often than POS.
+//!
+//! - [`mission`]: one mission — the simulator (truth, odometry noise, the
+//!   sonar with its visibility and noise), the ML-driven control loop, the
+//!   three capture plans, the seek phase, the success test — and its
+//!   [`mission::MissionRecord`] (success, final distance, hypotheses, whether
+//!   the true association history survived, the ML's score terms).
+//! - [`run`]: N missions per scorer on the *same* worlds (paired seeds), in
+//!   parallel with rayon, summarised in mission order.
+//! - [`stats`]: proportions with Wilson intervals, paired differences,
+//!   McNemar's exact test.
+//! - [`tree_config`]: from a scenario configuration to the tree's, with the
+//!   costly shared parts (the Monte Carlo point set) built once per run.
+//! - [`render`] and [`svg`]: pictures (Figure 4-1, mission replays, plots).
+//!
+//! ## Determinism
+//!
+//! A mission's outcome is a function of (configuration, master seed, mission
+//! index, scorer) only: every random draw comes from a per-purpose stream of
+//! its seed (see `naps_scenario::rng`), and a fixed number of draws is taken
+//! per step, so results are the same bytes for any number of threads.
+
+pub mod mission;
+pub mod render;
+pub mod run;
+pub mod stats;
+pub mod svg;
+pub mod tree_config;
+
+/// What can go wrong while running experiments.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// The configuration is invalid.
+    #[error(transparent)]
+    Config(#[from] naps_scenario::ConfigError),
+    /// The tree failed.
+    #[error(transparent)]
+    Tree(#[from] naps_hypotheses::TreeError),
+    /// The NI machinery could not be built.
+    #[error(transparent)]
+    NegativeInfo(#[from] naps_negative_info::NiError),
+}

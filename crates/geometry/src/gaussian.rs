@@ -22,7 +22,7 @@
 
 use crate::{GeometryError, Mat2, Pose2, Vec2, pose_difference};
 use nalgebra::{SMatrix, SVector};
-use statrs::distribution::{ChiSquared, ContinuousCDF};
+use statrs::distribution::{ChiSquared, Continuous, ContinuousCDF};
 
 /// A Gaussian in the plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,16 +79,61 @@ impl Gaussian2 {
         Self { mean, cov }
     }
 
-    /// The eigenvalues `(λ_max, λ_min)` of the covariance (closed form for a
-    /// symmetric 2×2 matrix).
+    /// The eigenvalues `(λ_max, λ_min)` of the (symmetrised) covariance,
+    /// closed form for a symmetric 2×2 matrix `[[a, b], [b, c]]`.
+    ///
+    /// `λ_max = (a + c)/2 + √(((a − c)/2)² + b²)` has no cancellation when
+    /// `λ_max > 0`; `λ_min` is then `det Σ / λ_max` with `det Σ = ac − b²` by
+    /// Kahan's fused difference of products ([`diff_of_products`]), so a thin
+    /// covariance (axis ratio 10⁻⁶, say) keeps full relative precision in its
+    /// small eigenvalue, where the textbook `(a + c)/2 − √(…)` would cancel to
+    /// rounding noise. (When `λ_max ≤ 0` the difference form has no
+    /// cancellation and is used.) An indefinite matrix gives `λ_min < 0`.
     #[inline]
     pub fn eigenvalues(&self) -> (f64, f64) {
-        let a = self.cov[(0, 0)];
-        let b = 0.5 * (self.cov[(0, 1)] + self.cov[(1, 0)]);
-        let c = self.cov[(1, 1)];
+        let (a, b, c) = self.cov_entries();
         let m = 0.5 * (a + c);
         let r = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-        (m + r, m - r)
+        let l1 = m + r;
+        if l1 > 0.0 { (l1, diff_of_products(a, c, b, b) / l1) } else { (l1, m - r) }
+    }
+
+    /// The principal axes of the covariance as `(λ₁, λ₂, e₁)` with
+    /// `Σ = λ₁·e₁e₁ᵀ + λ₂·e₂e₂ᵀ`, `e₂ = (−e₁_y, e₁_x)`, projected onto the
+    /// positive semi-definite matrices: `λ₁ = max(λ_max, 0)` and `λ₂` the
+    /// `λ_min` of [`Gaussian2::eigenvalues`] (full relative precision)
+    /// clamped into `[0, λ₁]`.
+    ///
+    /// The unit major axis `e₁` comes without trigonometry from the
+    /// eigenvector equation, as the normalised `((a − c)/2 + r, b)` when
+    /// `a ≥ c` and `(b, (c − a)/2 + r)` otherwise (`r = √(((a − c)/2)² + b²)`):
+    /// sums of terms of one sign, so it is accurate to rounding even for a
+    /// nearly isotropic or a very thin covariance. An isotropic covariance
+    /// gives `e₁ = (1, 0)`. It is the direction `½·atan2(2b, a − c)` up to sign.
+    #[inline]
+    pub fn principal_axes(&self) -> (f64, f64, Vec2) {
+        let (a, b, c) = self.cov_entries();
+        let (l1, l2) = self.eigenvalues();
+        let l1 = l1.max(0.0);
+        let l2 = if l1 > 0.0 { l2.clamp(0.0, l1) } else { 0.0 };
+        let h = 0.5 * (a - c);
+        let r = (h * h + b * b).sqrt();
+        let (ex, ey) = if h >= 0.0 { (h + r, b) } else { (b, r - h) };
+        let n = (ex * ex + ey * ey).sqrt();
+        let e1 = if n > 0.0 && n.is_finite() { Vec2::new(ex / n, ey / n) } else { Vec2::new(1.0, 0.0) };
+        (l1, l2, e1)
+    }
+
+    /// The symmetric part of the covariance as `(σ_xx, σ_xy, σ_yy)`.
+    #[inline]
+    fn cov_entries(&self) -> (f64, f64, f64) {
+        (self.cov[(0, 0)], 0.5 * (self.cov[(0, 1)] + self.cov[(1, 0)]), self.cov[(1, 1)])
+    }
+
+    /// True when the mean and every covariance entry are finite.
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        self.mean.iter().chain(self.cov.iter()).all(|v| v.is_finite())
     }
 
     /// The largest eigenvalue of the covariance.
@@ -164,6 +209,20 @@ impl Gaussian2 {
         let det_info = info.determinant().max(0.0);
         det_info.sqrt() / (2.0 * std::f64::consts::PI) * (-0.5 * d.dot(&(info * d))).exp()
     }
+}
+
+/// `a·b − c·d` with a single rounding error (Kahan's algorithm with fused
+/// multiply–adds): `w = c·d` is rounded, its rounding error `e = w − c·d` is
+/// recovered exactly by one FMA, and `fma(a, b, −w) + e` is the difference.
+/// Where the naive `a*b - c*d` can lose every digit to cancellation (a
+/// nearly singular determinant), this is accurate to a couple of ulps of the
+/// exact result.
+#[inline]
+pub fn diff_of_products(a: f64, b: f64, c: f64, d: f64) -> f64 {
+    let w = c * d;
+    let e = (-c).mul_add(d, w);
+    let f = a.mul_add(b, -w);
+    f + e
 }
 
 /// The determinant by Gaussian elimination with partial pivoting (for error reports).
@@ -262,5 +321,32 @@ pub fn chi2_quantile(dof: usize, p: f64) -> Result<f64, GeometryError> {
     if dof == 0 {
         return Err(GeometryError::OutOfRange { what: "χ² degrees of freedom", value: 0.0, rule: "must be ≥ 1" });
     }
-    Ok(dist.inverse_cdf(p))
+    // statrs stops its Newton iteration once a step is below ~1e-9 (relative),
+    // leaving the quantile ~1e-9 off (χ²₂(0.95) came out 5.9914645461 instead
+    // of −2 ln 0.05 = 5.9914645471). Polish it with a few Newton steps on the
+    // cdf (on the survival function in the upper half, where 1 − cdf keeps its
+    // precision), keeping a step only while it reduces the residual.
+    let upper = p > 0.5;
+    let target = if upper { 1.0 - p } else { p };
+    let residual = |x: f64| if upper { dist.sf(x) - target } else { dist.cdf(x) - target };
+    let mut x = dist.inverse_cdf(p);
+    let mut res = residual(x);
+    for _ in 0..8 {
+        let density = dist.pdf(x);
+        if !(density > 0.0 && density.is_finite() && res != 0.0) {
+            break;
+        }
+        // d sf/dx = −pdf, d cdf/dx = +pdf.
+        let next = if upper { x + res / density } else { x - res / density };
+        if !(next > 0.0 && next.is_finite()) {
+            break;
+        }
+        let next_res = residual(next);
+        if next_res.is_nan() || next_res.abs() >= res.abs() {
+            break;
+        }
+        x = next;
+        res = next_res;
+    }
+    Ok(x)
 }

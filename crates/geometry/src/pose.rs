@@ -29,8 +29,16 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
     let two_pi = 2.0 * PI;
     let r = a - two_pi * ((a - PI) / two_pi).ceil();
-    // Rounding can land exactly on −π; (−π, π] wants π there.
-    if r <= -PI { r + two_pi } else { r }
+    // Rounding (of the quotient or of the product) can land on or just past
+    // either end: −π itself must map to π, and a result a few ulps above π
+    // (e.g. for a = −157π) must come back into (−π, π].
+    if r <= -PI {
+        r + two_pi
+    } else if r > PI {
+        r - two_pi
+    } else {
+        r
+    }
 }
 
 /// A pose in the plane: position `(x, y)` in metres, heading `theta` in radians

@@ -81,7 +81,7 @@ pub fn observe_jacobians(pose: &Pose2, feature: &Vec2) -> Result<(Mat2x3, Mat2),
     let dy = feature[1] - pose.y;
     let q = dx * dx + dy * dy;
     let r = q.sqrt();
-    if !(r >= MIN_RANGE) {
+    if r.is_nan() || r < MIN_RANGE {
         return Err(GeometryError::OutOfRange {
             what: "range from robot to feature",
             value: r,
@@ -192,84 +192,408 @@ impl Sector {
     /// (in the sensor frame), from `g`'s mean to any point of the sector; 0
     /// when the mean is inside.
     ///
-    /// The minimum of a convex quadratic over a closed set whose interior
-    /// does not hold the quadratic's minimiser lies on the boundary: the two
-    /// straight edges (closed form) and the arc (dense bracketing then golden
-    /// section in bearing). A singular covariance is regularised by
-    /// `1e-12·(1 + trace)` on the diagonal, so a point mass behaves as the
-    /// limit of narrow Gaussians.
+    /// Computed as the smallest `k` for which [`Sector::ellipse_meets`]`(g, k)`
+    /// holds — the ellipses `{q ≤ k}` are nested, so that predicate is
+    /// monotone in `k` — by bracketing and bisection: the lower end starts at
+    /// `dist²/λ_max` (no point of the sector is closer, `dist` the Euclidean
+    /// distance from the mean to the sector), the upper end doubles from there
+    /// until the ellipse meets the sector, and bisection stops when the bracket
+    /// is below `10⁻¹²` relative; the upper end is returned. It costs some
+    /// fifty calls of [`Sector::ellipse_meets`]: it is meant for diagnostics
+    /// and tests, not for hot loops (use [`Sector::ellipse_meets`] there).
+    ///
+    /// A singular `Σ` is taken as the limit (see [`Sector::ellipse_meets`]):
+    /// a point mass outside the sector is at distance `+∞`; a line whose
+    /// support misses the sector comes out as a huge number (the doubling runs
+    /// until the curve search's bounds overflow, near `10³⁰⁷`) or `+∞`. `NaN`
+    /// for a Gaussian with non-finite entries.
     pub fn mahalanobis_sq_to(&self, g: &Gaussian2) -> f64 {
-        let mu = g.mean;
-        if self.contains_local(&mu) {
+        if !g.is_finite() {
+            return f64::NAN;
+        }
+        if self.contains_local(&g.mean) {
             return 0.0;
         }
-        let a = g.information_regularized();
-        let quad = |p: &Vec2| {
-            let d = p - mu;
-            d.dot(&(a * d))
-        };
-        let mut best = f64::INFINITY;
-        // Straight edges from the apex to R·(cos ±α, sin ±α).
-        for sign in [1.0, -1.0] {
-            let e = Vec2::new(self.range * self.cos_half, sign * self.range * self.sin_half);
-            let eae = e.dot(&(a * e));
-            let t = if eae > 0.0 { (e.dot(&(a * mu)) / eae).clamp(0.0, 1.0) } else { 0.0 };
-            best = best.min(quad(&(e * t)));
+        let (l1, _, _) = g.principal_axes();
+        let dist = distance_to_sector(g.mean[0], g.mean[1], self.range, self.sin_half, self.cos_half);
+        if l1 <= 0.0 {
+            return f64::INFINITY;
         }
-        // The arc: bracket on a grid of bearings, refine by golden section.
-        let arc = |b: f64| {
-            let (s, c) = b.sin_cos();
-            quad(&Vec2::new(self.range * c, self.range * s))
-        };
-        const SAMPLES: usize = 33;
-        let step = 2.0 * self.half_angle / (SAMPLES - 1) as f64;
-        let mut best_i = 0;
-        let mut best_arc = f64::INFINITY;
-        for i in 0..SAMPLES {
-            let v = arc(-self.half_angle + step * i as f64);
-            if v < best_arc {
-                best_arc = v;
-                best_i = i;
+        // Bracket: `lo` never meets (or is the answer to rounding), `hi` meets.
+        let mut lo = dist * dist / l1;
+        let mut hi = lo;
+        loop {
+            hi = if hi > 0.0 { 2.0 * hi } else { f64::MIN_POSITIVE };
+            if !hi.is_finite() {
+                return f64::INFINITY;
             }
-        }
-        let mut lo = -self.half_angle + step * (best_i.saturating_sub(1)) as f64;
-        let mut hi = (-self.half_angle + step * (best_i + 1) as f64).min(self.half_angle);
-        let golden = 0.5 * (5f64.sqrt() - 1.0);
-        let mut x1 = hi - golden * (hi - lo);
-        let mut x2 = lo + golden * (hi - lo);
-        let (mut f1, mut f2) = (arc(x1), arc(x2));
-        for _ in 0..60 {
-            if f1 < f2 {
-                hi = x2;
-                x2 = x1;
-                f2 = f1;
-                x1 = hi - golden * (hi - lo);
-                f1 = arc(x1);
-            } else {
-                lo = x1;
-                x1 = x2;
-                f1 = f2;
-                x2 = lo + golden * (hi - lo);
-                f2 = arc(x2);
-            }
-            if hi - lo < 1e-12 {
+            if self.ellipse_meets(g, hi) {
                 break;
             }
+            lo = hi;
         }
-        best.min(best_arc).min(f1).min(f2)
+        while hi - lo > 1e-12 * hi {
+            let mid = 0.5 * (lo + hi);
+            if !(mid > lo && mid < hi) {
+                break;
+            }
+            if self.ellipse_meets(g, mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        hi
     }
 
-    /// Whether the ellipse `{ρ : (ρ−μ)ᵀΣ⁻¹(ρ−μ) ≤ k}` of the Gaussian `g`
-    /// (sensor frame) meets the footprint; `k = χ²₂(0.95) ≈ 5.991` gives the
-    /// thesis' "95 % ellipse" test [3.3.2].
+    /// Whether the ellipse `E = {ρ : (ρ−μ)ᵀΣ⁻¹(ρ−μ) ≤ k}` of the Gaussian `g`
+    /// (sensor frame) meets the closed footprint `S`; `k = χ²₂(0.95) ≈ 5.991`
+    /// gives the thesis' "95 % ellipse" test [3.3.2].
+    ///
+    /// ## The decision
+    ///
+    /// After a cheap rejection — `E` lies within the disc of radius
+    /// `√(k·λ_max)` around `μ`, so if that disc misses the range circle so
+    /// does `E` — `E ∩ S ≠ ∅` is decided as
+    ///
+    /// 1. `μ ∈ S` (then `E ∩ S ∋ μ`), or
+    /// 2. the apex `0 ∈ E` (this covers `S ⊂ E`), or
+    /// 3. the boundary curve `x(t) = μ + √(kλ₁)·cos t·e₁ + √(kλ₂)·sin t·e₂`
+    ///    (`λᵢ`, `eᵢ` the eigenvalues and unit eigenvectors of `Σ` from
+    ///    [`Gaussian2::principal_axes`]: `λ₂` to full relative precision and
+    ///    `e₁` without trigonometry, so a thin ellipse keeps its width) enters `S`.
+    ///
+    /// These are exhaustive: if `E ∩ S ≠ ∅` and 2 fails, the segment from a
+    /// point of `E ∩ S` to the apex lies in `S` (a sector is star-shaped about
+    /// its apex), starts in `E` and ends outside it, so it crosses `∂E` inside
+    /// `S`. Nothing is minimised over the arc: a thin ellipse crossing the arc
+    /// (whose Mahalanobis distance along the arc is a narrow well, easily
+    /// missed by sampling the arc) is no harder than a round one, because the
+    /// curve is parameterised by the ellipse's own angle.
+    ///
+    /// ## Step 3: branch and bound on `t`
+    ///
+    /// The parameter circle starts as 16 intervals (midpoints from a table, no
+    /// trigonometry); each interval with midpoint `t_m` and half-width `h` is
+    /// judged by `x_m = x(t_m)` and `x′_m = x′(t_m)`:
+    ///
+    /// * `x_m ∈ S` (exactly [`Sector::contains_local`]): "meets" — a point of
+    ///   `∂E` in `S` is a certificate;
+    /// * the piece `x([t_m − h, t_m + h])` provably misses `S`: discarded;
+    /// * otherwise: bisected, depth first.
+    ///
+    /// The proofs of a miss rest on two facts about the curve:
+    /// `|x′| ≤ L = √(kλ₁)` and `x″ = −(x − μ)`, so `|x″| ≤ L` too. Hence for
+    /// any smooth `f` along the curve with `|f″| ≤ K`, Taylor's theorem bounds
+    /// `f ≥ f(t_m) − |f′(t_m)|·h − K·h²/2` on the piece. Write `S = D ∩ W`
+    /// (disc `|x| ≤ R`, wedge `|∠x| ≤ α`); the wedge is the intersection of the
+    /// half-planes `H± = {n±·x ≤ 0}`, `n± = (−sin α, ±cos α)` (pointing out of
+    /// the wedge across the edge at bearing `±α`), when `α ≤ π/2`, and their
+    /// union when `α > π/2`: then `S = C₊ ∪ C₋` with the half discs
+    /// `C± = D ∩ H±`, and a piece misses `S` when it misses both. A piece
+    /// misses a convex part (`S` itself when `α ≤ π/2`, else `C±`) when any of
+    /// these holds:
+    ///
+    /// - (a) *Lipschitz*: `x_m` is farther than `L·h` from the part (the piece
+    ///   stays within `L·h` of `x_m`);
+    /// - (b) *the disc*: `d = |x|² − R²` has `d′ = 2x·x′` and
+    ///   `d″ = 2|x′|² − 2x·(x − μ)`, so `|d″| ≤ K_d = 2L(2L + |μ|)`; a positive
+    ///   Taylor bound puts the piece outside `D`;
+    /// - (c) *an edge line*: `l± = n±·x` has `|l±″| ≤ L`; a positive bound puts
+    ///   the piece outside `H±`;
+    /// - (d) *the tangent line*: with `n` a unit normal of `x′_m` (either sign)
+    ///   and `h_C(n) = max_{y∈C} n·y` the support function of the part, the
+    ///   half-plane `{n·y ≤ h_C(n)}` holds the part, and `f = n·x − h_C(n)` has
+    ///   `f′(t_m) = 0`, `|f″| ≤ L`. In closed form, `h_S(n) = R` when the
+    ///   bearing of `n` is within `α` (`n_x ≥ cos α`), else
+    ///   `max(0, R·(n_x cos α + |n_y| sin α))` (a corner or the apex); for a
+    ///   half disc `h_{C±}(n) = R` when `n·n± ≤ 0`, else `R·|n·e±|`,
+    ///   `e± = (cos α, ±sin α)` (an end of its diameter).
+    ///
+    /// The Lipschitz bound alone prunes a piece only once `L·h` is below its
+    /// distance to `S`, so near a tangency with a gap `g ≪ L` about `√(L/g)`
+    /// pieces survive — the budget would run out at `g/L ~ 10⁻⁶`. The
+    /// second-order bounds (b)–(d) are exact to `O(h²)` and leave a bounded
+    /// number of pieces per level: (b) and (c) near a tangency to the arc or
+    /// an edge line, (d) where the curve passes a corner or the apex. A
+    /// tangency then resolves to rounding in a few hundred evaluations, and
+    /// [`Sector::mahalanobis_sq_to`] can bisect on this predicate.
+    ///
+    /// Pieces shorter than `10⁻¹²` rad (the curve within ~`10⁻¹²·L` of `S`)
+    /// and a budget of 4096 bisections, if ever exhausted, both answer
+    /// "meets" — the conservative side for a gate, which only costs a count.
+    /// The pruning bounds are evaluated in floating point; a piece within
+    /// rounding of `S` (a tangency to ~10⁻¹⁶ relative) may go either way.
+    ///
+    /// A singular `Σ` is handled as the limit: a line's ellipse is its
+    /// segment of half-length `√(kλ₁)`, a point mass's is the point. `false`
+    /// for a Gaussian with non-finite entries or for `k < 0` or NaN.
     pub fn ellipse_meets(&self, g: &Gaussian2, k: f64) -> bool {
-        // Cheap rejection: the ellipse lies within √(k·λ_max) of its centre.
-        let reach = (k * g.max_eigenvalue().max(0.0)).sqrt();
-        if g.mean.norm() - reach > self.range {
+        if !g.is_finite() || k.is_nan() || k < 0.0 {
             return false;
         }
-        self.mahalanobis_sq_to(g) <= k
+        let (mx, my) = (g.mean[0], g.mean[1]);
+        // Cheap rejection: the ellipse lies within √(k·λ_max) of its centre.
+        let reach = (k * g.max_eigenvalue().max(0.0)).sqrt();
+        let n2 = mx * mx + my * my;
+        let far = self.range + reach;
+        if n2 > far * far {
+            return false;
+        }
+        // 1. The mean in S.
+        if self.contains_local(&g.mean) {
+            return true;
+        }
+        let (l1, l2, e1) = g.principal_axes();
+        let (cp, sp) = (e1[0], e1[1]);
+        let (p1, p2) = (cp * mx + sp * my, -sp * mx + cp * my);
+        // 2. The apex in E: p₁²/λ₁ + p₂²/λ₂ ≤ k (0/0 read as 0: no offset along a null axis).
+        let term = |p: f64, l: f64| {
+            if p == 0.0 {
+                0.0
+            } else if l > 0.0 {
+                p * p / l
+            } else {
+                f64::INFINITY
+            }
+        };
+        if term(p1, l1) + term(p2, l2) <= k {
+            return true;
+        }
+        // 3. Branch and bound on the boundary curve x(t) = μ + cos t·u + sin t·v.
+        let curve = Curve::new(self, g.mean, (k * l1).sqrt(), (k * l2).sqrt(), sp, cp);
+        let step = std::f64::consts::TAU / INITIAL as f64;
+        let mut stack = [(0.0f64, 0.0f64); STACK];
+        let mut top = 0;
+        // First level, breadth first: the 16 midpoints (2i+1)·π/16, from a table (no trigonometry).
+        for i in (0..INITIAL).rev() {
+            let (st, ct) = MIDPOINTS[i];
+            match curve.judge(st, ct, 0.5 * step) {
+                Verdict::Meets => return true,
+                Verdict::Misses => {}
+                Verdict::Split => {
+                    stack[top] = (i as f64 * step, (i + 1) as f64 * step);
+                    top += 1;
+                }
+            }
+        }
+        // Then depth first, bisecting each interval into its two halves.
+        let mut budget = 4096u32;
+        while top > 0 {
+            top -= 1;
+            let (lo, hi) = stack[top];
+            let quarter = 0.25 * (hi - lo);
+            if quarter < 1e-12 || budget == 0 || top + 2 > STACK {
+                return true;
+            }
+            budget -= 1;
+            let mid = 0.5 * (lo + hi);
+            for (a, b) in [(mid, hi), (lo, mid)] {
+                let (st, ct) = (0.5 * (a + b)).sin_cos();
+                match curve.judge(st, ct, quarter) {
+                    Verdict::Meets => return true,
+                    Verdict::Misses => {}
+                    Verdict::Split => {
+                        stack[top] = (a, b);
+                        top += 1;
+                    }
+                }
+            }
+        }
+        false
     }
+
+    /// `cos α` of the half-angle (stored at construction).
+    #[inline]
+    pub fn cos_half_angle(&self) -> f64 {
+        self.cos_half
+    }
+
+    /// `sin α` of the half-angle (stored at construction).
+    #[inline]
+    pub fn sin_half_angle(&self) -> f64 {
+        self.sin_half
+    }
+}
+
+/// Number of first-level intervals of the boundary-curve search of [`Sector::ellipse_meets`].
+const INITIAL: usize = 16;
+/// Its stack: the first level plus one pending sibling per bisection depth.
+const STACK: usize = INITIAL + 64;
+/// `(sin, cos)` of the first-level midpoints `(2i+1)·π/16`, `i = 0 … 15`.
+const MIDPOINTS: [(f64, f64); INITIAL] = {
+    const C1: f64 = 0.980_785_280_403_230_4; // cos(π/16)
+    const C3: f64 = 0.831_469_612_302_545_2; // cos(3π/16)
+    const C5: f64 = 0.555_570_233_019_602_2; // cos(5π/16)
+    const C7: f64 = 0.195_090_322_016_128_3; // cos(7π/16)
+    [
+        (C7, C1),
+        (C5, C3),
+        (C3, C5),
+        (C1, C7),
+        (C1, -C7),
+        (C3, -C5),
+        (C5, -C3),
+        (C7, -C1),
+        (-C7, -C1),
+        (-C5, -C3),
+        (-C3, -C5),
+        (-C1, -C7),
+        (-C1, C7),
+        (-C3, C5),
+        (-C5, C3),
+        (-C7, C1),
+    ]
+};
+
+/// What the branch and bound of [`Sector::ellipse_meets`] makes of one piece of the curve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Verdict {
+    /// Its midpoint is in the sector.
+    Meets,
+    /// It provably misses the sector.
+    Misses,
+    /// Undecided: bisect.
+    Split,
+}
+
+/// The boundary curve `x(t) = μ + cos t·u + sin t·v` of an ellipse, with the
+/// sector it is tested against and the bounds of [`Sector::ellipse_meets`].
+#[derive(Debug, Clone, Copy)]
+struct Curve<'a> {
+    sector: &'a Sector,
+    mx: f64,
+    my: f64,
+    u: (f64, f64),
+    v: (f64, f64),
+    /// `L = |u| ≥ |v|`, the bound on `|x′|` and on `|x″| = |x − μ|`.
+    speed: f64,
+    /// `K_d = 2L(2L + |μ|)`, the bound on `|d″|`, `d = |x|² − R²`.
+    k_disc: f64,
+}
+
+impl<'a> Curve<'a> {
+    /// The curve with semi-axes `a1 ≥ a2` along `(cos φ, sin φ)` and its normal.
+    fn new(sector: &'a Sector, mean: Vec2, a1: f64, a2: f64, sp: f64, cp: f64) -> Self {
+        let speed = a1.max(a2);
+        let k_disc = 2.0 * speed * (2.0 * speed + mean.norm());
+        Self { sector, mx: mean[0], my: mean[1], u: (a1 * cp, a1 * sp), v: (-a2 * sp, a2 * cp), speed, k_disc }
+    }
+
+    /// The verdict on the piece with midpoint `t_m` (given as `sin t_m`,
+    /// `cos t_m`) and half-width `h` (the rules of [`Sector::ellipse_meets`]).
+    #[inline]
+    fn judge(&self, st: f64, ct: f64, h: f64) -> Verdict {
+        let s = self.sector;
+        let (x, y) = (self.mx + ct * self.u.0 + st * self.v.0, self.my + ct * self.u.1 + st * self.v.1);
+        if s.contains_local(&Vec2::new(x, y)) {
+            return Verdict::Meets;
+        }
+        // x′(t_m) = −sin t·u + cos t·v.
+        let (dx, dy) = (-st * self.u.0 + ct * self.v.0, -st * self.u.1 + ct * self.v.1);
+        let lh2 = self.speed * 0.5 * h * h;
+        // (b) The disc: d = |x|² − R², d′ = 2 x·x′, |d″| ≤ K_d.
+        let d = x * x + y * y - s.range * s.range;
+        if d - 2.0 * (x * dx + y * dy).abs() * h - self.k_disc * 0.5 * h * h > 0.0 {
+            return Verdict::Misses;
+        }
+        // A line functional f = n·x − c (|n| = 1, |f″| ≤ L) is positive on the whole piece.
+        let beyond = |nx: f64, ny: f64, c: f64| (nx * x + ny * y - c) - (nx * dx + ny * dy).abs() * h - lh2 > 0.0;
+        // (d) The line along the tangent x′(t_m), pushed out to a convex part with support function `support`.
+        let speed_m = (dx * dx + dy * dy).sqrt();
+        let tangent = |support: &dyn Fn(f64, f64) -> f64| {
+            if speed_m.is_nan() || speed_m <= 0.0 {
+                return false;
+            }
+            let (nx, ny) = (-dy / speed_m, dx / speed_m);
+            beyond(nx, ny, support(nx, ny)) || beyond(-nx, -ny, support(-nx, -ny))
+        };
+        // (a) Lipschitz: the piece stays within L·h of x(t_m).
+        let lh = self.speed * h;
+        let far = |(px, py): (f64, f64)| (x - px) * (x - px) + (y - py) * (y - py) > lh * lh;
+        let (range, sh, ch) = (s.range, s.sin_half, s.cos_half);
+        // (c) The edge lines l± = n±·x, n± = (−sin α, ±cos α) pointing out of the wedge.
+        let (up, down) = (beyond(-sh, ch, 0.0), beyond(-sh, -ch, 0.0));
+        let misses = if ch >= 0.0 {
+            // S = D ∩ H₊ ∩ H₋ is convex; h_S(n) = R if n is within α of +x, else max(0, R·(n_x cos α + |n_y| sin α)).
+            let support =
+                |nx: f64, ny: f64| if nx >= ch { range } else { (range * (nx * ch + ny.abs() * sh)).max(0.0) };
+            up || down || tangent(&support) || far(nearest_in_convex_sector(x, y, range, sh, ch))
+        } else {
+            // S = C₊ ∪ C₋ with the half discs C± = D ∩ H±: the piece must miss both.
+            // h_{C±}(n) = R if n·n± ≤ 0, else R·|n·e±| (e± = (cos α, ±sin α)).
+            let plus =
+                |nx: f64, ny: f64| if -sh * nx + ch * ny <= 0.0 { range } else { range * (nx * ch + ny * sh).abs() };
+            let minus =
+                |nx: f64, ny: f64| if -sh * nx - ch * ny <= 0.0 { range } else { range * (nx * ch - ny * sh).abs() };
+            (up || tangent(&plus) || far(nearest_in_half_disc(x, y, range, ch, sh)))
+                && (down || tangent(&minus) || far(nearest_in_half_disc(x, y, range, -ch, sh)))
+        };
+        if misses {
+            return Verdict::Misses;
+        }
+        Verdict::Split
+    }
+}
+
+/// The nearest point to `(x, y)` of the convex sector (`cos α = ch ≥ 0`) of
+/// range `range` and half-angle with sine `sh` (the point itself inside).
+#[inline]
+fn nearest_in_convex_sector(x: f64, y: f64, range: f64, sh: f64, ch: f64) -> (f64, f64) {
+    let n2 = x * x + y * y;
+    if x >= 0.0 && x * x >= n2 * ch * ch {
+        // In the wedge: radially onto the disc.
+        if n2 <= range * range {
+            return (x, y);
+        }
+        let f = range / n2.sqrt();
+        return (f * x, f * y);
+    }
+    // Outside the wedge: onto the nearer straight edge segment [0, R·(cos α, ±sin α)].
+    let onto = |ey: f64| {
+        let t = (x * ch + y * ey).clamp(0.0, range);
+        (t * ch, t * ey)
+    };
+    let (a, b) = (onto(sh), onto(-sh));
+    let da = (x - a.0).powi(2) + (y - a.1).powi(2);
+    let db = (x - b.0).powi(2) + (y - b.1).powi(2);
+    if da <= db { a } else { b }
+}
+
+/// The nearest point to `(x, y)` of the half disc `{|p| ≤ R} ∩ {n·p ≤ 0}`
+/// cut by the line through the origin along `e = (ex, ey)` (unit), with
+/// `n = (−e_y, e_x)` (the point itself inside).
+#[inline]
+fn nearest_in_half_disc(x: f64, y: f64, range: f64, ex: f64, ey: f64) -> (f64, f64) {
+    if -ey * x + ex * y > 0.0 {
+        // Beyond the cut: onto the diameter [−R·e, R·e].
+        let t = (x * ex + y * ey).clamp(-range, range);
+        return (t * ex, t * ey);
+    }
+    let n2 = x * x + y * y;
+    if n2 <= range * range {
+        return (x, y);
+    }
+    let f = range / n2.sqrt();
+    (f * x, f * y)
+}
+
+/// Euclidean distance from `(x, y)` to the closed sector of range `range`
+/// and half-angle with sine `sh`, cosine `ch` (0 inside).
+#[inline]
+fn distance_to_sector(x: f64, y: f64, range: f64, sh: f64, ch: f64) -> f64 {
+    let n2 = x * x + y * y;
+    let in_wedge = if ch >= 0.0 { x >= 0.0 && x * x >= n2 * ch * ch } else { x >= 0.0 || x * x <= n2 * ch * ch };
+    if in_wedge {
+        return if n2 <= range * range { 0.0 } else { n2.sqrt() - range };
+    }
+    // Outside the wedge the nearest point of the sector is on a straight edge.
+    let edge = |ey: f64| {
+        let t = (x * ch + y * ey).clamp(0.0, range);
+        let (dx, dy) = (x - t * ch, y - t * ey);
+        dx * dx + dy * dy
+    };
+    edge(sh).min(edge(-sh)).sqrt()
 }
 
 /// The linearised Gaussian of a feature's position relative to the sensor,
@@ -286,4 +610,74 @@ pub fn relative_gaussian(mean: &nalgebra::SVector<f64, 5>, cov: &nalgebra::SMatr
     j.fixed_view_mut::<2, 2>(0, 3).copy_from(&jf);
     let c = j * cov * j.transpose();
     Gaussian2::new_unchecked(relative_position(&pose, &f), (c + c.transpose()) * 0.5)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_4, PI};
+
+    #[test]
+    fn midpoint_table_is_sin_cos_of_the_midpoints() {
+        for (i, &(s, c)) in MIDPOINTS.iter().enumerate() {
+            let t = (2 * i + 1) as f64 * PI / INITIAL as f64;
+            assert!((s - t.sin()).abs() < 1e-15 && (c - t.cos()).abs() < 1e-15, "entry {i}");
+        }
+    }
+
+    #[test]
+    fn distance_to_sector_of_simple_points() {
+        let (r, a) = (10.0, FRAC_PI_4);
+        let (sh, ch) = f64::sin_cos(a);
+        assert_eq!(distance_to_sector(5.0, 0.0, r, sh, ch), 0.0);
+        assert!((distance_to_sector(13.0, 0.0, r, sh, ch) - 3.0).abs() < 1e-12);
+        assert!((distance_to_sector(-4.0, 0.0, r, sh, ch) - 4.0).abs() < 1e-12);
+        // (0, 4) is 4·sin(π/4) from the upper edge.
+        assert!((distance_to_sector(0.0, 4.0, r, sh, ch) - 4.0 * sh).abs() < 1e-12);
+        // Wider than a half-plane: behind the apex the nearest points are on the edges.
+        let (sh, ch) = f64::sin_cos(2.0);
+        assert!((distance_to_sector(-3.0, 0.0, r, sh, ch) - 3.0 * (PI - 2.0).sin()).abs() < 1e-12);
+        assert_eq!(distance_to_sector(-2.0, 6.0, r, sh, ch), 0.0);
+    }
+
+    /// The nearest points against a brute force over a fine polar grid of
+    /// the convex sector (α = π/4) and of the half discs of a wide one (α = 2).
+    #[test]
+    fn nearest_points_match_a_brute_force() {
+        let r = 10.0;
+        let grid = |a_lo: f64, a_hi: f64| {
+            (0..=400).flat_map(move |i| {
+                (0..=400).map(move |j| {
+                    let (rr, b) = (r * f64::from(i) / 400.0, a_lo + (a_hi - a_lo) * f64::from(j) / 400.0);
+                    (rr * b.cos(), rr * b.sin())
+                })
+            })
+        };
+        let brute = |x: f64, y: f64, a_lo: f64, a_hi: f64| {
+            grid(a_lo, a_hi).map(|(px, py)| (x - px).hypot(y - py)).fold(f64::INFINITY, f64::min)
+        };
+        let points = [(13.0, 2.0), (-4.0, 1.0), (0.0, 4.0), (8.0, 9.0), (3.0, -12.0), (-2.0, -0.5), (20.0, 20.0)];
+        // The grid's resolution: points within ½·√((R/400)² + (R·Δb)²) of every sector point.
+        let slack = |span: f64| 0.5 * ((r / 400.0).powi(2) + (r * span / 400.0).powi(2)).sqrt() + 1e-12;
+        let a = FRAC_PI_4;
+        let (sh, ch) = a.sin_cos();
+        for (x, y) in points {
+            let (px, py) = nearest_in_convex_sector(x, y, r, sh, ch);
+            let d = (x - px).hypot(y - py);
+            let b = brute(x, y, -a, a);
+            assert!(d <= b + 1e-12 && d >= b - slack(2.0 * a), "({x}, {y}): {d} vs {b}");
+            assert!((d - distance_to_sector(x, y, r, sh, ch)).abs() < 1e-12);
+        }
+        // α = 2: C₊ covers bearings [α − π, α], C₋ covers [−α, π − α].
+        let a = 2.0;
+        let (sh, ch) = f64::sin_cos(a);
+        for (x, y) in points {
+            for (ex, ey, lo, hi) in [(ch, sh, a - PI, a), (-ch, sh, -a, PI - a)] {
+                let (px, py) = nearest_in_half_disc(x, y, r, ex, ey);
+                let d = (x - px).hypot(y - py);
+                let b = brute(x, y, lo, hi);
+                assert!(d <= b + 1e-12 && d >= b - slack(PI), "({x}, {y}) in [{lo}, {hi}]: {d} vs {b}");
+            }
+        }
+    }
 }

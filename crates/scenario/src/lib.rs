@@ -1,1 +1,77 @@
-//! naps-scenario (shell)
+//! # naps-scenario — from a configuration and a seed to a world
+//!
+//! A NAPS experiment is a large number of missions, each a Bernoulli trial:
+//! did the AUV end up within `d_s` of the right mine? To compare scorers
+//! fairly (POS against NAPS on *the same* worlds, SPEC §8) and to re-run any
+//! single mission years later, a mission must be a pure function of two
+//! things: a [`Config`] — every number of the model, with nothing hidden in
+//! code — and a [`MissionSeed`] — the experiment's master seed and the
+//! mission's index. This crate is where those two things are defined and
+//! where the world of a mission is made from them.
+//!
+//! ## Central types
+//!
+//! * [`Config`] and its six tables ([`WorldConfig`], [`RobotConfig`],
+//!   [`SensorConfig`], [`EstimatorConfig`], [`NegativeInfoConfig`],
+//!   [`MissionConfig`]). The baseline ([`Config::baseline`]) is the thesis'
+//!   Table 4.1 plus the SPEC's `[choice]`s, embedded from
+//!   `fixtures/baseline.toml`. A user file names only what it changes and is
+//!   merged over the baseline ([`Config::from_toml_str`]); unknown keys,
+//!   wrong types and broken rules are [`ConfigError`]s that name the key path
+//!   and, for a file, the line and column. [`Config::to_toml_string`] writes
+//!   the canonical, commented form; [`Config::with_override`] sets one key by
+//!   path (what a parameter sweep does); [`Config::fingerprint`] identifies a
+//!   configuration in a results manifest.
+//! * [`MissionSeed`] and [`rng::Purpose`] — see below.
+//! * [`World`], made by [`sample_world`]: the published a-priori map, the
+//!   true features, the target, the believed and the true start, and the
+//!   survey waypoints ([`survey_waypoints`]).
+//!
+//! ## Why one random stream per purpose
+//!
+//! A mission needs random numbers for many unrelated things: the map, the
+//! true features, the start, the odometry noise of every step, every
+//! detection. Drawing them all from one generator would tie them together:
+//! if NAPS and POS take different paths, they take a different number of
+//! steps, and everything drawn after the first difference — including the
+//! detections of features both would have seen — would differ, destroying
+//! the pairing. Changing the number of features would shift the odometry
+//! noise. So every *purpose* has its own generator, derived from
+//! `(master, mission, purpose)` ([`MissionSeed::stream`]); changing how many
+//! numbers one purpose draws never changes another's, and nothing depends on
+//! which thread runs which mission. The transforms from raw bits to uniforms,
+//! normals and Poisson counts are this crate's own ([`rng`]), so their values
+//! are fixed by this code, not by a dependency's version. The contract is
+//! written out in `docs/REPRODUCIBILITY.md`.
+//!
+//! ```
+//! use naps_scenario::{Config, MissionSeed, sample_world};
+//!
+//! let config = Config::from_toml_str("[world]\nvisibility = 0.5", "example")?;
+//! assert_eq!(config.world.visibility, 0.5);
+//! assert_eq!(config.world.rows, 4); // everything else from the baseline
+//! let world = sample_world(&config, &MissionSeed { master: 1, mission: 0 });
+//! assert_eq!(world.true_features.len(), 16);
+//! # Ok::<(), naps_scenario::ConfigError>(())
+//! ```
+
+mod config;
+mod error;
+pub mod rng;
+mod validate;
+mod world;
+
+pub use config::{
+    BASELINE_TOML, Config, ConfigKey, EstimatorConfig, MissionConfig, NegativeInfoConfig, NiMethod, NiState, Plan,
+    RobotConfig, SensorConfig, TABLES, WorldConfig,
+};
+pub use error::{ConfigError, Location};
+pub use rng::{MissionSeed, Purpose, poisson, standard_normal, uniform_index, uniform01};
+pub use validate::{MAX_FEATURES, MAX_GRID_CELLS};
+pub use world::{
+    MAX_WAYPOINTS, World, field_bounds, grid_node, nominal_start, prior_means, sample_world, survey_corners,
+    survey_length, survey_waypoints,
+};
+
+#[cfg(test)]
+mod tests;

@@ -5,7 +5,11 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod common;
 mod config_cmd;
+mod mission;
+mod ni;
+mod run;
 mod world;
 
 /// A failure to report: the message is printed on stderr, the code is the exit code.
@@ -47,6 +51,12 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run paired Monte Carlo missions per scorer and compare them (the main job).
+    Run(run::Args),
+    /// Fly one mission and replay it (summary, SVG picture, JSON trace).
+    Mission(mission::Args),
+    /// Compute P_f and the NI term of one feature Gaussian by hand.
+    Ni(ni::Args),
     /// Sample one world and print its summary; optionally draw Figure 4-1 as SVG.
     World(world::Args),
     /// Print or check a configuration.
@@ -57,6 +67,9 @@ enum Command {
 pub(crate) fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Mission(args) => mission::run(args),
+        Command::Ni(args) => ni::run(args),
         Command::World(args) => world::run(args),
         Command::Config(args) => config_cmd::run(args),
     };

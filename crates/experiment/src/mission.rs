@@ -1,0 +1,453 @@
+//! One mission: the simulated world, the robot's control loop, the tree.
+//!
+//! The loop of SPEC §3, one iteration per step:
+//!
+//! 1. **Control** from the maximum-likelihood hypothesis: aim at the step's
+//!    goal (the survey waypoint of this step, or the target's position in
+//!    the ML map), turn `φ` clamped to the maximum turn, advance `δ` clamped
+//!    to the maximum step (the seek step while seeking): `u = (δcosφ, δsinφ, φ)`.
+//! 2. **Truth** moves by `u + w`, `w ~ N(0, Q)`.
+//! 3. **Scan**: every true feature in the footprint of the true pose is
+//!    detected with probability `v`, measured with range–bearing noise;
+//!    clutter (if any) is added; detections are reported sorted by bearing.
+//! 4. **Tree step** with `u`, `Q` and the scan.
+//! 5. **Phase**: the survey ends after its last waypoint (or, for
+//!    `greedy_if_see_target`, as soon as the ML hypothesis matches a
+//!    detection to the target); seeking ends when the ML hypothesis puts the
+//!    robot within the arrival radius of the target, or after the seek budget.
+//!
+//! Success: the true robot within `success_radius` of the true target.
+//!
+//! ## Paired draws
+//!
+//! Every random draw comes from a per-purpose stream of the mission seed, and
+//! each step consumes a *fixed* number of draws from each stream (3 odometry
+//! normals; one detection uniform and two noise normals per true feature,
+//! whether it is in view or not; a Poisson count and its clutter points). So
+//! two scorers flown on the same seed meet the same noise at the same step,
+//! even though their trajectories differ: their outcomes are paired.
+
+use crate::tree_config::Prepared;
+use naps_geometry::sensor::observe;
+use naps_geometry::{Mat3, Pose2, RangeBearing, Vec2, wrap_angle};
+use naps_hypotheses::{Association, Diagnostics, FeatureOrigin, Hypothesis, HypothesisTree, Scan, ScoreTerms, Scorer};
+use naps_scenario::rng::{MissionSeed, Purpose, poisson, standard_normal, uniform01};
+use naps_scenario::{Plan, World, sample_world};
+use serde::Serialize;
+
+/// How a mission ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ending {
+    /// The ML hypothesis put the robot at the target.
+    Arrived,
+    /// The seek budget ran out.
+    Budget,
+    /// The tree died (every surviving child failed numerically).
+    Extinct,
+}
+
+/// The outcome of one mission under one scorer.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MissionRecord {
+    /// Mission index within its run.
+    pub mission: u64,
+    /// The scorer.
+    pub scorer: Scorer,
+    /// The true robot ended within the success radius of the true target.
+    pub success: bool,
+    /// Final distance from the true robot to the true target, metres.
+    pub final_distance: f64,
+    /// Steps flown in all.
+    pub steps: u32,
+    /// Steps flown while seeking.
+    pub seek_steps: u32,
+    /// How the mission ended.
+    pub ending: Ending,
+    /// Most hypotheses alive at once.
+    pub max_hypotheses: usize,
+    /// Hypotheses alive at the end.
+    pub final_hypotheses: usize,
+    /// Whether a hypothesis with the true association history was alive at the end.
+    pub true_hypothesis_survived: bool,
+    /// Its rank (0 = ML) if it survived.
+    pub true_hypothesis_rank: Option<usize>,
+    /// Rank of the best hypothesis that never matched a detection to a
+    /// feature it did not come from (new features allowed), if any survived.
+    /// Softer than the true history, which a single gate rejection of a true
+    /// pairing (5 % per detection at the 95 % gate) rules out.
+    pub consistent_hypothesis_rank: Option<usize>,
+    /// Summed score terms of the final ML hypothesis.
+    pub ml_terms: ScoreTerms,
+    /// Detections seen in all.
+    pub detections: u32,
+    /// The tree's counters over the whole mission.
+    pub diagnostics: Diagnostics,
+}
+
+/// One step of a recorded mission, for replay.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TraceStep {
+    /// Step number (1-based).
+    pub step: u32,
+    /// True pose after the move.
+    pub true_pose: Pose2,
+    /// ML estimate after the update.
+    pub ml_pose: Pose2,
+    /// Its covariance, row-major 3×3.
+    pub ml_cov: [f64; 9],
+    /// Detections: measurement, world position seen from the true pose, true source (`None` = clutter).
+    pub detections: Vec<TraceDetection>,
+    /// Whether the robot was seeking during this step.
+    pub seeking: bool,
+    /// Hypotheses alive after the step.
+    pub hypotheses: usize,
+    /// What the ML hypothesis associated each detection with (`matched` to
+    /// a feature index of its map, or `new`).
+    pub ml_associations: Vec<Association>,
+    /// Rank of the hypothesis with the true association history, if alive.
+    pub true_rank: Option<usize>,
+}
+
+/// One detection of a trace.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TraceDetection {
+    /// The measurement.
+    pub z: RangeBearing,
+    /// Where it points, from the true pose.
+    pub world: [f64; 2],
+    /// The true feature that caused it (`None` = clutter).
+    pub source: Option<usize>,
+}
+
+/// A final hypothesis of a trace.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TraceHypothesis {
+    /// Rank (0 = ML).
+    pub rank: usize,
+    /// Robot pose estimate.
+    pub pose: Pose2,
+    /// Its covariance, row-major 3×3.
+    pub cov: [f64; 9],
+    /// Ranking score.
+    pub score: f64,
+    /// Score terms.
+    pub terms: ScoreTerms,
+    /// Whether its association history is the true one.
+    pub is_true: bool,
+}
+
+/// A full replay of one mission.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trace {
+    /// The outcome.
+    pub record: MissionRecord,
+    /// The world flown.
+    pub world: TraceWorld,
+    /// Every step.
+    pub steps: Vec<TraceStep>,
+    /// The hypotheses alive at the end, best first.
+    pub final_hypotheses: Vec<TraceHypothesis>,
+}
+
+/// The world of a trace (serialisable).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TraceWorld {
+    /// A-priori means.
+    pub prior_means: Vec<[f64; 2]>,
+    /// True features.
+    pub true_features: Vec<[f64; 2]>,
+    /// Target index.
+    pub target: usize,
+    /// True start.
+    pub true_start: Pose2,
+    /// Believed start.
+    pub nominal_start: Pose2,
+    /// Survey waypoints.
+    pub survey: Vec<[f64; 2]>,
+}
+
+fn mat3_row_major(m: &Mat3) -> [f64; 9] {
+    let mut out = [0.0; 9];
+    for i in 0..3 {
+        for j in 0..3 {
+            out[3 * i + j] = m[(i, j)];
+        }
+    }
+    out
+}
+
+/// The noise streams of one mission.
+struct Streams {
+    odometry: rand_pcg::Pcg64,
+    detection: rand_pcg::Pcg64,
+    noise: rand_pcg::Pcg64,
+    clutter: rand_pcg::Pcg64,
+}
+
+/// The sensor simulation: what the true robot detects at `pose`.
+fn simulate_scan(prep: &Prepared, world: &World, pose: &Pose2, streams: &mut Streams) -> (Scan, Vec<Option<usize>>) {
+    let cfg = &prep.config;
+    let sector = prep.sector;
+    let sigma_r = cfg.sensor.sigma_range;
+    let sigma_b = cfg.sensor.sigma_bearing_deg.to_radians();
+    let mut found: Vec<(RangeBearing, Option<usize>)> = Vec::new();
+    for (k, f) in world.true_features.iter().enumerate() {
+        // Fixed draws per feature and step, whether in view or not (pairing).
+        let u = uniform01(&mut streams.detection);
+        let nr = standard_normal(&mut streams.noise);
+        let nb = standard_normal(&mut streams.noise);
+        if sector.contains(pose, f) && u < cfg.world.visibility {
+            let z = observe(pose, f);
+            let z = RangeBearing::new((z.range + sigma_r * nr).abs(), wrap_angle(z.bearing + sigma_b * nb));
+            found.push((z, Some(k)));
+        }
+    }
+    if cfg.world.clutter_rate > 0.0 {
+        let count = poisson(&mut streams.clutter, cfg.world.clutter_rate);
+        for _ in 0..count {
+            // Uniform over the sector's area: r = R·√u₁, b uniform in [−α, α].
+            let r = sector.range() * uniform01(&mut streams.clutter).sqrt();
+            let b = sector.half_angle() * (2.0 * uniform01(&mut streams.clutter) - 1.0);
+            found.push((RangeBearing::new(r, b), None));
+        }
+    }
+    found.sort_by(|a, b| a.0.bearing.total_cmp(&b.0.bearing).then(a.0.range.total_cmp(&b.0.range)));
+    let sources = found.iter().map(|(_, s)| *s).collect();
+    (Scan { measurements: found.into_iter().map(|(z, _)| z).collect() }, sources)
+}
+
+/// The control that steers from the ML pose toward `goal`.
+fn steer(ml: &Pose2, goal: &Vec2, max_turn: f64, max_step: f64) -> Pose2 {
+    let d = goal - ml.position();
+    let dist = d.norm();
+    if dist == 0.0 {
+        return Pose2::identity();
+    }
+    let phi = wrap_angle(d[1].atan2(d[0]) - ml.theta).clamp(-max_turn, max_turn);
+    Pose2::turn_then_advance(phi, dist.min(max_step))
+}
+
+/// How strictly an association history is judged against the truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Judgement {
+    /// Every detection of true feature k matched to a-priori feature k, every
+    /// clutter detection a new feature: the one true history.
+    Exact,
+    /// No detection matched to a feature it did not come from: new features
+    /// are allowed anywhere (a gate may reject a true pairing), and a match
+    /// to a created feature is right when that feature was created from a
+    /// detection of the same source.
+    Consistent,
+}
+
+/// Judges `h`'s association history against the true sources of every
+/// detection, `truth[i] = (step, sources)` for the steps with detections.
+fn judge(h: &Hypothesis, truth: &[(u32, Vec<Option<usize>>)], how: Judgement) -> bool {
+    let source_of = |step: u32, j: usize| -> Option<Option<usize>> {
+        let i = truth.binary_search_by_key(&step, |(s, _)| *s).ok()?;
+        truth[i].1.get(j).copied()
+    };
+    let mut history = h.history();
+    for (step, sources) in truth.iter().rev() {
+        let Some(rec) = history.next() else { return false };
+        if rec.step != *step || rec.associations.len() != sources.len() {
+            return false;
+        }
+        for (a, s) in rec.associations.iter().zip(sources) {
+            let ok = match (a, how) {
+                (Association::New(_), Judgement::Consistent) => true,
+                (Association::New(_), Judgement::Exact) => s.is_none(),
+                (Association::Matched(f), _) => match h.features().get(*f).map(|i| i.origin) {
+                    Some(FeatureOrigin::Prior(k)) => *s == Some(k),
+                    Some(FeatureOrigin::Created { step, measurement }) => {
+                        how == Judgement::Consistent && source_of(step, measurement) == Some(*s)
+                    }
+                    None => false,
+                },
+            };
+            if !ok {
+                return false;
+            }
+        }
+    }
+    history.next().is_none()
+}
+
+fn is_true_history(h: &Hypothesis, truth: &[(u32, Vec<Option<usize>>)]) -> bool {
+    judge(h, truth, Judgement::Exact)
+}
+
+/// Flies one mission on `world` with `scorer`; `trace` asks for a replay.
+///
+/// # Errors
+/// [`crate::ExperimentError`] when the tree cannot be built (a config that
+/// passed validation should never do this).
+pub fn fly(
+    prep: &Prepared,
+    world: &World,
+    seed: &MissionSeed,
+    scorer: Scorer,
+    trace: bool,
+) -> Result<(MissionRecord, Option<Trace>), crate::ExperimentError> {
+    let cfg = &prep.config;
+    let tree_config = prep.tree_config(scorer);
+    let mut tree = HypothesisTree::new(tree_config, world.nominal_start, &world.initial_cov, &world.prior_map)?;
+    let mut streams = Streams {
+        odometry: seed.stream(Purpose::Odometry),
+        detection: seed.stream(Purpose::Detection),
+        noise: seed.stream(Purpose::MeasurementNoise),
+        clutter: seed.stream(Purpose::Clutter),
+    };
+    let q = cfg.robot.odometry_cov();
+    let q_sigma = [q[(0, 0)].sqrt(), q[(1, 1)].sqrt(), q[(2, 2)].sqrt()];
+    let max_turn = cfg.robot.max_turn();
+    let target = world.target;
+    let mut truth_pose = world.true_start;
+    let mut truth: Vec<(u32, Vec<Option<usize>>)> = Vec::new();
+    let mut steps_trace = Vec::new();
+    let mut seeking = matches!(cfg.mission.plan, Plan::DirectGreedy);
+    let mut survey_index = 0usize;
+    let mut seek_steps = 0u32;
+    let mut max_h = 1usize;
+    let mut detections = 0u32;
+    let mut ending = Ending::Budget;
+    let mut step = 0u32;
+    loop {
+        // 1. Control from the ML hypothesis.
+        let ml = tree.ml();
+        let ml_pose = ml.robot();
+        let (goal, max_step) = if seeking {
+            let Some(t) = ml.feature_position(target) else { break };
+            if (t - ml_pose.position()).norm() <= cfg.mission.arrive_radius {
+                ending = Ending::Arrived;
+                break;
+            }
+            if seek_steps as usize >= cfg.mission.seek_max_steps {
+                ending = Ending::Budget;
+                break;
+            }
+            seek_steps += 1;
+            (t, cfg.mission.seek_max_step)
+        } else {
+            (world.survey[survey_index], cfg.robot.max_step)
+        };
+        let u = steer(&ml_pose, &goal, max_turn, max_step);
+        // 2. Truth moves by u + w.
+        let w = [
+            q_sigma[0] * standard_normal(&mut streams.odometry),
+            q_sigma[1] * standard_normal(&mut streams.odometry),
+            q_sigma[2] * standard_normal(&mut streams.odometry),
+        ];
+        truth_pose = truth_pose.compose(&Pose2::new(u.x + w[0], u.y + w[1], u.theta + w[2]));
+        step += 1;
+        // 3. Scan.
+        let (scan, sources) = simulate_scan(prep, world, &truth_pose, &mut streams);
+        detections += scan.measurements.len() as u32;
+        // 4. Tree step.
+        match tree.step(&u, &q, &scan) {
+            Ok(_) => {}
+            Err(naps_hypotheses::TreeError::Extinct { .. }) => {
+                ending = Ending::Extinct;
+                break;
+            }
+            Err(e) => return Err(e.into()),
+        }
+        if !scan.measurements.is_empty() {
+            truth.push((step, sources.clone()));
+        }
+        max_h = max_h.max(tree.hypotheses().len());
+        // 5. Phase.
+        if !seeking {
+            let sees_target =
+                tree.ml().associations_at(step).is_some_and(|a| a.contains(&Association::Matched(target)));
+            survey_index += 1;
+            if survey_index >= world.survey.len()
+                || (matches!(cfg.mission.plan, Plan::GreedyIfSeeTarget) && sees_target)
+            {
+                seeking = true;
+            }
+        }
+        if trace {
+            let ml = tree.ml();
+            steps_trace.push(TraceStep {
+                step,
+                true_pose: truth_pose,
+                ml_pose: ml.robot(),
+                ml_cov: mat3_row_major(&ml.robot_cov()),
+                detections: scan
+                    .measurements
+                    .iter()
+                    .zip(&sources)
+                    .map(|(z, s)| {
+                        let p = naps_geometry::sensor::inverse_observe(&truth_pose, z);
+                        TraceDetection { z: *z, world: [p[0], p[1]], source: *s }
+                    })
+                    .collect(),
+                seeking,
+                hypotheses: tree.hypotheses().len(),
+                ml_associations: ml.associations_at(step).map(<[Association]>::to_vec).unwrap_or_default(),
+                true_rank: tree.hypotheses().iter().position(|h| is_true_history(h, &truth)),
+            });
+        }
+    }
+    let final_distance = (truth_pose.position() - world.true_features[target]).norm();
+    let true_rank = tree.hypotheses().iter().position(|h| is_true_history(h, &truth));
+    let record = MissionRecord {
+        mission: seed.mission,
+        scorer,
+        success: final_distance <= cfg.mission.success_radius,
+        final_distance,
+        steps: step,
+        seek_steps,
+        ending,
+        max_hypotheses: max_h,
+        final_hypotheses: tree.hypotheses().len(),
+        true_hypothesis_survived: true_rank.is_some(),
+        true_hypothesis_rank: true_rank,
+        consistent_hypothesis_rank: tree.hypotheses().iter().position(|h| judge(h, &truth, Judgement::Consistent)),
+        ml_terms: *tree.ml().total(),
+        detections,
+        diagnostics: *tree.diagnostics(),
+    };
+    let trace = trace.then(|| Trace {
+        record: record.clone(),
+        world: TraceWorld {
+            prior_means: world.prior_map.iter().map(|g| [g.mean[0], g.mean[1]]).collect(),
+            true_features: world.true_features.iter().map(|f| [f[0], f[1]]).collect(),
+            target,
+            true_start: world.true_start,
+            nominal_start: world.nominal_start,
+            survey: world.survey.iter().map(|p| [p[0], p[1]]).collect(),
+        },
+        steps: steps_trace,
+        final_hypotheses: tree
+            .hypotheses()
+            .iter()
+            .enumerate()
+            .map(|(rank, h)| TraceHypothesis {
+                rank,
+                pose: h.robot(),
+                cov: mat3_row_major(&h.robot_cov()),
+                score: h.rank_score(),
+                terms: *h.total(),
+                is_true: is_true_history(h, &truth),
+            })
+            .collect(),
+    });
+    Ok((record, trace))
+}
+
+/// Samples the world of mission `seed` and flies it with every scorer in
+/// `scorers` (paired: the same world and noise for each).
+///
+/// # Errors
+/// As [`fly`].
+pub fn fly_paired(
+    prep: &Prepared,
+    seed: &MissionSeed,
+    scorers: &[Scorer],
+) -> Result<Vec<MissionRecord>, crate::ExperimentError> {
+    let world = sample_world(&prep.config, seed);
+    scorers.iter().map(|&s| fly(prep, &world, seed, s, false).map(|(r, _)| r)).collect()
+}

@@ -1,0 +1,173 @@
+//! The tree's configuration: which scorer, the gates, the pruning, the NI method.
+
+use naps_geometry::{Mat2, Sector, Vec2};
+use naps_negative_info::exact::Exact;
+use naps_negative_info::monte_carlo::MonteCarlo;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// How hypotheses are ranked [SPEC §1, §6].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scorer {
+    /// Positive-only scoring: `S = Σ(−D + λ·N_f)`.
+    Pos,
+    /// Negative and positive scoring: `S = Σ(−D + λ·N_f + C_neg)`.
+    Naps,
+    /// Folkesson's Unseen Match Scale as the thesis describes it [4.4]: the
+    /// cumulative POS score plus the NI term of the current step only.
+    Ums,
+}
+
+impl Scorer {
+    /// All scorers, in a fixed order.
+    pub const ALL: [Scorer; 3] = [Scorer::Pos, Scorer::Naps, Scorer::Ums];
+
+    /// The lower-case name (`pos`, `naps`, `ums`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Scorer::Pos => "pos",
+            Scorer::Naps => "naps",
+            Scorer::Ums => "ums",
+        }
+    }
+
+    /// Whether the scorer needs the negative-information term at all.
+    #[inline]
+    pub fn uses_negative_information(&self) -> bool {
+        !matches!(self, Scorer::Pos)
+    }
+
+    /// The ranking score from the cumulative terms and the latest step's.
+    #[inline]
+    pub fn rank(&self, total: &crate::ScoreTerms, last: &crate::ScoreTerms, match_weight: f64) -> f64 {
+        match self {
+            Scorer::Pos => total.positive(match_weight),
+            Scorer::Naps => total.naps(match_weight),
+            Scorer::Ums => total.positive(match_weight) + last.negative,
+        }
+    }
+}
+
+impl fmt::Display for Scorer {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Scorer {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "pos" => Ok(Scorer::Pos),
+            "naps" => Ok(Scorer::Naps),
+            "ums" => Ok(Scorer::Ums),
+            other => Err(format!("unknown scorer '{other}': expected pos, naps or ums")),
+        }
+    }
+}
+
+/// Which features `N_f` counts [SPEC §6 step 3, a choice].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MatchCount {
+    /// Only matches to a-priori features (thesis 3.7: "matched to the a priori map").
+    APriori,
+    /// Matches to any feature, created ones included.
+    All,
+}
+
+/// Against which estimate of hypothesis h the NI term is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NiState {
+    /// The child's posterior (after this step's matches): what h believes
+    /// once it has made its association (thesis Figure 3-1).
+    Posterior,
+    /// The parent's prediction, before this step's update.
+    Prior,
+}
+
+/// Settings of the grid heuristic [3.3.3].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridSettings {
+    /// Cell size, metres.
+    pub cell: f64,
+    /// `n_d`, detections needed to confirm a feature.
+    pub confirm_detections: u32,
+    /// Pseudo-scans of the prior visibility in `v̂ = (d + n₀·v_ap)/(ŝ + n₀)`.
+    pub prior_scans: f64,
+    /// Lower-left corner of the grid.
+    pub min: Vec2,
+    /// Upper-right corner of the grid.
+    pub max: Vec2,
+}
+
+/// How `P_f` is obtained [SPEC §7].
+#[derive(Debug, Clone)]
+pub enum NiMethod {
+    /// Numerical quadrature (the reference).
+    Exact(Exact),
+    /// The thesis' Monte Carlo heuristic with a fixed point set.
+    MonteCarlo(MonteCarlo),
+    /// The grid heuristic (Folkesson's).
+    Grid(GridSettings),
+}
+
+impl NiMethod {
+    /// The lower-case name (`exact`, `monte_carlo`, `grid`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            NiMethod::Exact(_) => "exact",
+            NiMethod::MonteCarlo(_) => "monte_carlo",
+            NiMethod::Grid(_) => "grid",
+        }
+    }
+}
+
+/// Settings of the negative-information term.
+#[derive(Debug, Clone)]
+pub struct NiSettings {
+    /// The method.
+    pub method: NiMethod,
+    /// The a-priori visibility guess `v_ap`.
+    pub prior_visibility: f64,
+    /// The IIR gain `a` of the visibility filter (per-scan methods).
+    pub iir_gain: f64,
+    /// χ² level of the "95 % ellipse" used by the gates of the heuristics.
+    pub ellipse_probability: f64,
+    /// Floor of `1 − v̂·P_f` (keeps the score finite).
+    pub min_miss_probability: f64,
+    /// Which estimate the term is evaluated on.
+    pub evaluate_on: NiState,
+}
+
+/// Everything the tree needs to branch, score and prune.
+#[derive(Debug, Clone)]
+pub struct TreeConfig {
+    /// The scorer.
+    pub scorer: Scorer,
+    /// `H`, the cap on live hypotheses.
+    pub max_hypotheses: usize,
+    /// `χ_B`: a hypothesis whose robot pose has a Bhattacharyya coefficient
+    /// above this with a higher-ranked survivor is pruned.
+    pub bhattacharyya_threshold: f64,
+    /// `λ`, the match weight.
+    pub match_weight: f64,
+    /// Probability of the χ² gates (individual and joint compatibility).
+    pub gate_probability: f64,
+    /// Hypotheses whose ranking score falls below this are pruned.
+    pub min_score: f64,
+    /// Which matches `N_f` counts.
+    pub match_count: MatchCount,
+    /// Measurement noise `R = diag(σ_r², σ_b²)`.
+    pub measurement_noise: Mat2,
+    /// The sonar footprint.
+    pub sector: Sector,
+    /// The NI term.
+    pub negative_info: NiSettings,
+    /// Safety cap on joint assignments enumerated per hypothesis and step
+    /// (counted in the diagnostics when reached).
+    pub max_assignments: usize,
+}

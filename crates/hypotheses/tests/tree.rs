@@ -1,0 +1,279 @@
+//! The tree on constructed cases: branch counts, the thesis' Figure 3-1,
+//! Bhattacharyya pruning, the ML hypothesis, and an unambiguous world.
+#![allow(clippy::unwrap_used)]
+
+use naps_ekf::{Pairing, SlamState};
+use naps_geometry::sensor::observe;
+use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Sector, Vec2, chi2_quantile};
+use naps_hypotheses::{
+    Association, HypothesisTree, MatchCount, NiMethod, NiSettings, NiState, Scan, Scorer, TreeConfig,
+};
+use naps_negative_info::exact::Exact;
+use naps_negative_info::monte_carlo::MonteCarlo;
+use proptest::prelude::*;
+
+fn noise() -> Mat2 {
+    Mat2::new(0.03f64.powi(2), 0.0, 0.0, 0.125f64.to_radians().powi(2))
+}
+
+fn config(scorer: Scorer, method: NiMethod) -> TreeConfig {
+    TreeConfig {
+        scorer,
+        max_hypotheses: 30,
+        bhattacharyya_threshold: 0.729,
+        match_weight: 12.0,
+        gate_probability: 0.95,
+        min_score: -1e4,
+        match_count: MatchCount::APriori,
+        measurement_noise: noise(),
+        sector: Sector::new(20.0, std::f64::consts::FRAC_PI_8).unwrap(),
+        negative_info: NiSettings {
+            method,
+            prior_visibility: 0.9,
+            iir_gain: 0.1,
+            ellipse_probability: 0.95,
+            min_miss_probability: 1e-9,
+            evaluate_on: NiState::Posterior,
+        },
+        max_assignments: 4096,
+    }
+}
+
+fn exact() -> NiMethod {
+    NiMethod::Exact(Exact::new(1e-9).unwrap())
+}
+
+fn mc() -> NiMethod {
+    NiMethod::MonteCarlo(MonteCarlo::new(128, 20110509, 0.95).unwrap())
+}
+
+fn iso(x: f64, y: f64, s: f64) -> Gaussian2 {
+    Gaussian2::new_unchecked(Vec2::new(x, y), Mat2::new(s * s, 0.0, 0.0, s * s))
+}
+
+fn diag3(a: f64, b: f64, c: f64) -> Mat3 {
+    Mat3::new(a * a, 0.0, 0.0, 0.0, b * b, 0.0, 0.0, 0.0, c * c)
+}
+
+/// Zero-motion step with a negligible odometry noise.
+fn still() -> (Pose2, Mat3) {
+    (Pose2::identity(), diag3(1e-6, 1e-6, 1e-8))
+}
+
+/// The thesis' Figure 3-1: one detection, two a-priori features ahead on the
+/// robot's axis, the robot uncertain along the axis only. Matching the
+/// detection to the near feature X1 moves the robot back, so X2 falls out of
+/// range: no negative information ("h2" of the figure). Matching it to X2
+/// moves the robot forward, so X1 sits in the footprint unseen ("h1"). POS
+/// cannot tell them apart: same innovation magnitude, same `S`, one match.
+#[test]
+fn figure_3_1_naps_prefers_the_hypothesis_without_negative_information() {
+    let prior = [iso(10.0, 0.0, 0.1), iso(20.0, 0.0, 0.1)];
+    let robot_cov = diag3(10.0, 0.01, 0.001);
+    let z = Scan { measurements: vec![RangeBearing::new(15.0, 0.0)] };
+    let (u, q) = still();
+    let ranked = |scorer: Scorer, method: NiMethod| {
+        let mut tree = HypothesisTree::new(config(scorer, method), Pose2::identity(), &robot_cov, &prior).unwrap();
+        let report = tree.step(&u, &q, &z).unwrap();
+        assert_eq!(report.children, 3, "X1, X2 and the star");
+        let score_of = |f: Option<usize>| {
+            tree.hypotheses()
+                .iter()
+                .find(|h| {
+                    h.associations_at(1).unwrap()[0]
+                        == match f {
+                            Some(f) => Association::Matched(f),
+                            None => Association::New(2),
+                        }
+                })
+                .map(|h| (h.rank_score(), *h.total()))
+                .unwrap()
+        };
+        (score_of(Some(0)), score_of(Some(1)), score_of(None))
+    };
+    // POS: the two matched hypotheses tie exactly, and beat the null by ≈ λ.
+    let ((h2, t2), (h1, t1), (null, _)) = ranked(Scorer::Pos, exact());
+    assert_eq!(h1, h2, "POS ties h1 and h2");
+    assert_eq!(t1.mahalanobis, t2.mahalanobis);
+    assert!(h1 > null + 11.0);
+    // NAPS: h2 (X1 matched, X2 out of range) above h1 (X2 matched, X1 unseen in view).
+    for method in [exact(), mc()] {
+        let ((h2, t2), (h1, t1), _) = ranked(Scorer::Naps, method);
+        assert!(h2 > h1 + 1.0, "NAPS ranks h2 ({h2}) above h1 ({h1})");
+        assert!(t2.negative > -1e-3, "h2 has no NI: {}", t2.negative);
+        // X1 surely in view and unseen: ln(1 − 0.9·P) with P ≈ 1.
+        assert!(t1.negative < 0.9 * (1.0f64 - 0.9).ln(), "h1 pays for the unseen X1: {}", t1.negative);
+    }
+}
+
+/// An independent count of the children: every assignment of the
+/// measurements to distinct features or the star whose pairings pass the
+/// individual and joint gates, computed with the EKF's public API.
+fn brute_force_children(state: &SlamState, scan: &Scan) -> usize {
+    let r = noise();
+    let n = state.n_features();
+    let m = scan.measurements.len();
+    let ic = chi2_quantile(2, 0.95).unwrap();
+    let mut count = 0;
+    let mut assignment = vec![usize::MAX; m];
+    fn rec(j: usize, a: &mut Vec<usize>, n: usize, f: &mut dyn FnMut(&[usize])) {
+        if j == a.len() {
+            f(a);
+            return;
+        }
+        for c in 0..=n {
+            // c == n is the star.
+            if c < n && a[..j].contains(&c) {
+                continue;
+            }
+            a[j] = c;
+            rec(j + 1, a, n, f);
+        }
+    }
+    rec(0, &mut assignment, n, &mut |a: &[usize]| {
+        let pairings: Vec<Pairing> = a
+            .iter()
+            .enumerate()
+            .filter(|&(_, &f)| f < n)
+            .map(|(j, &f)| Pairing { feature: f, z: scan.measurements[j] })
+            .collect();
+        for p in &pairings {
+            let pm = state.predict_measurement(p.feature, &r).unwrap();
+            if pm.mahalanobis_sq(&p.z).unwrap() > ic {
+                return;
+            }
+        }
+        if !pairings.is_empty() {
+            let ji = state.joint_innovation(&pairings, &r).unwrap();
+            let gate = chi2_quantile(2 * pairings.len(), 0.95).unwrap();
+            if ji.mahalanobis_sq() > gate {
+                return;
+            }
+        }
+        count += 1;
+    });
+    count
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
+
+    /// The tree's children are exactly the gated joint assignments.
+    #[test]
+    fn branch_count_matches_brute_force(
+        fs in proptest::collection::vec((5.0f64..18.0, -6.0f64..6.0), 2..6),
+        zs in proptest::collection::vec((6.0f64..18.0, -0.35f64..0.35), 1..4),
+        sx in 0.5f64..6.0, sy in 0.5f64..6.0, st in 0.005f64..0.05,
+        fsig in 0.2f64..1.5,
+    ) {
+        let prior: Vec<Gaussian2> = fs.iter().map(|&(x, y)| iso(x, y, fsig)).collect();
+        let robot_cov = diag3(sx, sy, st);
+        let scan = Scan { measurements: zs.iter().map(|&(r, b)| RangeBearing::new(r, b)).collect() };
+        let (u, q) = still();
+        let mut tree = HypothesisTree::new(config(Scorer::Pos, exact()), Pose2::identity(), &robot_cov, &prior).unwrap();
+        // The tree predicts before branching; so does the reference.
+        let mut state = SlamState::new(Pose2::identity(), &robot_cov).unwrap();
+        for g in &prior { state.add_prior_feature(g).unwrap(); }
+        state.predict(&u, &q).unwrap();
+        let expected = brute_force_children(&state, &scan);
+        let report = tree.step(&u, &q, &scan).unwrap();
+        prop_assert_eq!(report.children, expected);
+        prop_assert!(report.survivors <= expected.min(30));
+    }
+
+    /// The ML hypothesis is never pruned: whatever the cap and the
+    /// Bhattacharyya threshold, the top child of one step is the same.
+    #[test]
+    fn ml_survives_any_pruning(
+        fs in proptest::collection::vec((5.0f64..18.0, -6.0f64..6.0), 2..6),
+        zs in proptest::collection::vec((6.0f64..18.0, -0.35f64..0.35), 1..3),
+        sx in 0.5f64..6.0, sy in 0.5f64..6.0,
+        scorer in prop_oneof![Just(Scorer::Pos), Just(Scorer::Naps), Just(Scorer::Ums)],
+    ) {
+        let prior: Vec<Gaussian2> = fs.iter().map(|&(x, y)| iso(x, y, 0.7)).collect();
+        let robot_cov = diag3(sx, sy, 0.02);
+        let scan = Scan { measurements: zs.iter().map(|&(r, b)| RangeBearing::new(r, b)).collect() };
+        let (u, q) = still();
+        let top = |h: usize, bc: f64| {
+            let mut c = config(scorer, mc());
+            c.max_hypotheses = h;
+            c.bhattacharyya_threshold = bc;
+            let mut tree = HypothesisTree::new(c, Pose2::identity(), &robot_cov, &prior).unwrap();
+            tree.step(&u, &q, &scan).unwrap();
+            (tree.ml().rank_score(), tree.ml().associations_at(1).map(<[Association]>::to_vec))
+        };
+        let reference = top(1000, 1.0);
+        prop_assert_eq!(top(1, 1.0), reference.clone());
+        prop_assert_eq!(top(30, 0.729), reference.clone());
+        prop_assert_eq!(top(3, 1e-9), reference);
+    }
+}
+
+/// Two a-priori features at (almost) the same place: matching either gives
+/// (almost) the same robot pose, so the Bhattacharyya test prunes one — the
+/// lower-scoring one.
+#[test]
+fn bhattacharyya_keeps_the_better_of_two_identical_poses() {
+    let prior = [iso(10.0, 0.02, 0.5), iso(10.0, 0.0, 0.5)];
+    let robot_cov = diag3(2.0, 2.0, 0.01);
+    // The measurement points exactly at feature 1: its innovation is smaller.
+    let z = observe(&Pose2::identity(), &Vec2::new(10.0, 0.0));
+    let scan = Scan { measurements: vec![z] };
+    let (u, q) = still();
+    let mut tree = HypothesisTree::new(config(Scorer::Pos, exact()), Pose2::identity(), &robot_cov, &prior).unwrap();
+    let report = tree.step(&u, &q, &scan).unwrap();
+    assert_eq!(report.children, 3);
+    assert_eq!(report.diagnostics.bhattacharyya_prunes, 1);
+    let matched: Vec<_> = tree.hypotheses().iter().map(|h| h.associations_at(1).unwrap()[0]).collect();
+    assert!(matched.contains(&Association::Matched(1)), "the better match survives: {matched:?}");
+    assert!(!matched.contains(&Association::Matched(0)), "the worse one is pruned: {matched:?}");
+    assert_eq!(tree.ml().associations_at(1).unwrap()[0], Association::Matched(1));
+}
+
+/// An irregular field seen from a well-known start: the true association
+/// history is the ML at the end, under every scorer.
+#[test]
+fn unambiguous_world_ends_with_the_true_association_as_ml() {
+    let truth = [
+        Vec2::new(12.0, 1.0),
+        Vec2::new(20.0, -4.0),
+        Vec2::new(31.0, 3.5),
+        Vec2::new(38.0, -1.0),
+        Vec2::new(47.0, 2.0),
+    ];
+    let prior: Vec<Gaussian2> = truth.iter().map(|t| iso(t[0] + 0.3, t[1] - 0.2, 0.5)).collect();
+    let robot_cov = diag3(1.0, 1.0, 0.02);
+    let q = diag3(0.1, 0.1, 1f64.to_radians());
+    let sector = Sector::new(20.0, std::f64::consts::FRAC_PI_8).unwrap();
+    for scorer in Scorer::ALL {
+        let mut tree = HypothesisTree::new(config(scorer, mc()), Pose2::identity(), &robot_cov, &prior).unwrap();
+        let mut pose = Pose2::identity();
+        let u = Pose2::new(2.0, 0.0, 0.0);
+        let mut sources = Vec::new();
+        for step in 1..=20u32 {
+            pose = pose.compose(&u);
+            let mut found: Vec<(RangeBearing, usize)> = truth
+                .iter()
+                .enumerate()
+                .filter(|(_, f)| sector.contains(&pose, f))
+                .map(|(k, f)| (observe(&pose, f), k))
+                .collect();
+            found.sort_by(|a, b| a.0.bearing.total_cmp(&b.0.bearing));
+            let scan = Scan { measurements: found.iter().map(|(z, _)| *z).collect() };
+            tree.step(&u, &q, &scan).unwrap();
+            if !found.is_empty() {
+                sources.push((step, found.iter().map(|(_, k)| *k).collect::<Vec<_>>()));
+            }
+        }
+        assert!(!sources.is_empty());
+        let ml = tree.ml();
+        let history: Vec<_> = ml.history().collect();
+        assert_eq!(history.len(), sources.len(), "{scorer}");
+        for (rec, (step, ks)) in history.iter().rev().zip(&sources) {
+            assert_eq!(rec.step, *step);
+            let want: Vec<Association> = ks.iter().map(|&k| Association::Matched(k)).collect();
+            assert_eq!(&*rec.associations, &want[..], "{scorer} at step {step}");
+        }
+        assert!(ml.robot().position().metric_distance(&pose.position()) < 0.5, "{scorer}");
+    }
+}

@@ -1,0 +1,106 @@
+//! `naps mission`: fly and replay one mission.
+
+use super::Failure;
+use super::common::{load_config, write_atomic};
+use naps_experiment::mission::fly;
+use naps_experiment::tree_config::Prepared;
+use naps_hypotheses::Scorer;
+use naps_scenario::rng::MissionSeed;
+use naps_scenario::sample_world;
+use std::path::PathBuf;
+
+/// Arguments of `naps mission`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+Mission K of seed S is the same world and noise as mission K of `naps run --seed S`, so a
+mission that a run counted as a failure can be replayed and looked at.
+
+Examples:
+  naps mission --seed 1 --mission 7 --scorer pos --svg pos7.svg
+  naps mission --scorer naps --trace trace.json")]
+pub(crate) struct Args {
+    /// Configuration file (TOML), merged over the embedded baseline.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Master seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Mission index within the seed.
+    #[arg(long, default_value_t = 0)]
+    mission: u64,
+    /// Scorer: pos, naps or ums.
+    #[arg(long, default_value = "naps", value_parser = |s: &str| s.parse::<Scorer>())]
+    scorer: Scorer,
+    /// Override the negative-information method.
+    #[arg(long, value_parser = ["exact", "monte_carlo", "grid"])]
+    ni: Option<String>,
+    /// Draw the mission (true path, ML path, detections, final hypotheses) as SVG.
+    #[arg(long, value_name = "OUT")]
+    svg: Option<PathBuf>,
+    /// Write the full step-by-step trace as JSON.
+    #[arg(long, value_name = "OUT.json")]
+    trace: Option<PathBuf>,
+}
+
+pub(crate) fn run(args: Args) -> Result<(), Failure> {
+    let mut config = load_config(args.config.as_deref())?;
+    if let Some(ni) = &args.ni {
+        config =
+            config.with_override("negative_info.method", toml::Value::String(ni.clone())).map_err(Failure::config)?;
+    }
+    let prep = Prepared::new(config).map_err(Failure::config)?;
+    let seed = MissionSeed { master: args.seed, mission: args.mission };
+    let world = sample_world(&prep.config, &seed);
+    let (record, trace) = fly(&prep, &world, &seed, args.scorer, true).map_err(Failure::runtime)?;
+    let Some(trace) = trace else { return Err(Failure::runtime("the mission returned no trace")) };
+    println!(
+        "mission {} of seed {} with {}: {} — final distance {:.2} m (success radius {} m)",
+        args.mission,
+        args.seed,
+        args.scorer,
+        if record.success { "SUCCESS" } else { "FAILURE" },
+        record.final_distance,
+        prep.config.mission.success_radius
+    );
+    println!(
+        "  target feature {} at ({:.2}, {:.2}); {} steps ({} seeking), ended by {:?}",
+        world.target,
+        world.true_features[world.target][0],
+        world.true_features[world.target][1],
+        record.steps,
+        record.seek_steps,
+        record.ending
+    );
+    println!(
+        "  hypotheses: max {}, final {}; true association history {}",
+        record.max_hypotheses,
+        record.final_hypotheses,
+        match record.true_hypothesis_rank {
+            Some(0) => "survived as the ML hypothesis".to_string(),
+            Some(r) => format!("survived at rank {r}"),
+            None => "did not survive".to_string(),
+        }
+    );
+    println!(
+        "  ML score terms: ΣD = {:.3}, ΣN_f = {}, ΣC_neg = {:.3}; {} detections",
+        record.ml_terms.mahalanobis, record.ml_terms.matches, record.ml_terms.negative, record.detections
+    );
+    if let Some(path) = &args.trace {
+        let text = serde_json::to_string_pretty(&trace).map_err(Failure::runtime)?;
+        write_atomic(path, text.as_bytes())?;
+        println!("  trace written to {}", path.display());
+    }
+    if let Some(path) = &args.svg {
+        let title = format!(
+            "mission {} of seed {} — {} — {}",
+            args.mission,
+            args.seed,
+            args.scorer,
+            if record.success { "success" } else { "failure" }
+        );
+        let svg = naps_experiment::render::mission_svg(&trace, &prep.config, &title);
+        write_atomic(path, svg.as_bytes())?;
+        println!("  picture written to {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,170 @@
+//! `naps ni`: the negative-information math of one feature, by hand.
+
+use super::Failure;
+use naps_geometry::{Gaussian2, Mat2, Pose2, Sector, Vec2, chi2_quantile};
+use naps_negative_info::exact::Exact;
+use naps_negative_info::grid::{ScanGrid, ln_not_confirmed_probability};
+use naps_negative_info::monte_carlo::MonteCarlo;
+use naps_negative_info::{FootprintProbability, ln_miss};
+use serde::Serialize;
+
+/// Arguments of `naps ni`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+The Gaussian is the feature's position relative to the sensor: the sensor sits at the origin
+looking along +x, and the footprint is the sector of radius --range and half-angle --half-angle
+around +x. Prints P_f = ∫_sector N(μ, Σ) dA and the feature's NI term ln(1 − v·P_f).
+
+For `grid`, the footprint is recorded once on a 1 m grid and the Gaussian-weighted scan count ŝ
+of the feature is used: the term is ln P(not confirmed) = ln Σ_{k<n_d} C(ŝ,k) v^k (1−v)^(ŝ−k).
+
+Examples:
+  naps ni --mean 12,2 --cov 1.2,0.3,0.8 --range 20 --half-angle 22.5
+  naps ni --mean 19.5,3 --cov 1,0,1 --range 20 --half-angle 22.5 --method monte_carlo --json")]
+pub(crate) struct Args {
+    /// Mean of the relative position, metres: X,Y (X forward, Y left).
+    #[arg(
+        long,
+        value_name = "X,Y",
+        value_delimiter = ',',
+        num_args = 2,
+        allow_negative_numbers = true,
+        required = true
+    )]
+    mean: Vec<f64>,
+    /// Covariance, square metres: SXX,SXY,SYY.
+    #[arg(
+        long,
+        value_name = "SXX,SXY,SYY",
+        value_delimiter = ',',
+        num_args = 3,
+        allow_negative_numbers = true,
+        required = true
+    )]
+    cov: Vec<f64>,
+    /// Footprint radius, metres.
+    #[arg(long, default_value_t = 20.0)]
+    range: f64,
+    /// Footprint half-angle, degrees.
+    #[arg(long, default_value_t = 22.5, value_name = "DEGREES")]
+    half_angle: f64,
+    /// Method: exact, monte_carlo, grid, or all.
+    #[arg(long, default_value = "all", value_parser = ["exact", "monte_carlo", "grid", "all"])]
+    method: String,
+    /// Visibility v (the a-priori guess v_ap).
+    #[arg(long, default_value_t = 0.9)]
+    visibility: f64,
+    /// Monte Carlo points.
+    #[arg(long, default_value_t = 128)]
+    points: usize,
+    /// Monte Carlo point-set seed.
+    #[arg(long, default_value_t = 20110509)]
+    mc_seed: u64,
+    /// Quadrature tolerance of the exact method.
+    #[arg(long, default_value_t = 1e-9)]
+    tolerance: f64,
+    /// Detections needed to confirm a feature (grid).
+    #[arg(long, default_value_t = 1)]
+    confirm: u32,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct MethodResult {
+    method: &'static str,
+    probability: f64,
+    ni_term: f64,
+    detail: String,
+}
+
+#[derive(Debug, Serialize)]
+struct Output {
+    mean: [f64; 2],
+    cov: [f64; 3],
+    range: f64,
+    half_angle_deg: f64,
+    visibility: f64,
+    results: Vec<MethodResult>,
+}
+
+pub(crate) fn run(args: Args) -> Result<(), Failure> {
+    if !(0.0..=1.0).contains(&args.visibility) {
+        return Err(Failure::config(format!("--visibility = {}: must be within [0, 1]", args.visibility)));
+    }
+    let sector = Sector::new(args.range, args.half_angle.to_radians()).map_err(Failure::config)?;
+    let (sxx, sxy, syy) = (args.cov[0], args.cov[1], args.cov[2]);
+    let g = Gaussian2::new(Vec2::new(args.mean[0], args.mean[1]), Mat2::new(sxx, sxy, sxy, syy))
+        .map_err(|e| Failure::config(format!("--cov {sxx},{sxy},{syy}: {e}")))?;
+    let floor = 1e-300;
+    let want = |m: &str| args.method == "all" || args.method == m;
+    let mut results = Vec::new();
+    if want("exact") {
+        let exact = Exact::new(args.tolerance).map_err(Failure::config)?;
+        let est = exact.estimate(&g, &sector).map_err(Failure::runtime)?;
+        results.push(MethodResult {
+            method: "exact",
+            probability: est.value,
+            ni_term: ln_miss(args.visibility, est.value, floor),
+            detail: format!(
+                "error estimate {:.1e}, {} intervals, converged {}",
+                est.error, est.intervals, est.converged
+            ),
+        });
+    }
+    if want("monte_carlo") {
+        let mc = MonteCarlo::new(args.points, args.mc_seed, 0.95).map_err(Failure::config)?;
+        let p = mc.probability(&g, &sector);
+        let gate = mc.passes_gate(&g, &sector);
+        let sd = (p * (1.0 - p) / args.points as f64).sqrt();
+        results.push(MethodResult {
+            method: "monte_carlo",
+            probability: p,
+            ni_term: ln_miss(args.visibility, p, floor),
+            detail: format!(
+                "{} points, 95% ellipse {} the footprint, binomial sd {:.4}",
+                args.points,
+                if gate { "meets" } else { "misses" },
+                sd
+            ),
+        });
+    }
+    if want("grid") {
+        let reach = args.range + 3.0 * (sxx.abs() + syy.abs()).sqrt() + args.mean[0].abs() + args.mean[1].abs();
+        let mut grid =
+            ScanGrid::new(Vec2::new(-reach, -reach), Vec2::new(reach, reach), 1.0).map_err(Failure::runtime)?;
+        grid.record_scan(&Pose2::identity(), &sector);
+        let k = chi2_quantile(2, 0.95).map_err(Failure::runtime)?;
+        let s_hat = grid.weighted_scan_count(&g, k);
+        let ln_p = ln_not_confirmed_probability(s_hat, args.visibility, args.confirm).max(floor.ln());
+        results.push(MethodResult {
+            method: "grid",
+            probability: s_hat,
+            ni_term: ln_p,
+            detail: format!("one scan on a 1 m grid: weighted scan count ŝ = {s_hat:.4}, n_d = {}", args.confirm),
+        });
+    }
+    let out = Output {
+        mean: [args.mean[0], args.mean[1]],
+        cov: [sxx, sxy, syy],
+        range: args.range,
+        half_angle_deg: args.half_angle,
+        visibility: args.visibility,
+        results,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&out).map_err(Failure::runtime)?);
+    } else {
+        println!(
+            "feature N(({}, {}), [[{sxx}, {sxy}], [{sxy}, {syy}]]) in a sector of {} m, ±{}°, visibility {}",
+            args.mean[0], args.mean[1], args.range, args.half_angle, args.visibility
+        );
+        for r in &out.results {
+            let what = if r.method == "grid" { "ŝ  " } else { "P_f" };
+            let term = if r.method == "grid" { "ln P(not confirmed)" } else { "ln(1 − v·P_f)" };
+            println!("  {:<12} {what} = {:.6}   {term} = {:.6}   ({})", r.method, r.probability, r.ni_term, r.detail);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,252 @@
+//! The Monte Carlo heuristic for `P_f` [thesis §3.3.2; SPEC §7 "monte_carlo"].
+//!
+//! 1. **Gate.** If the `ellipse_probability` ellipse of the feature's
+//!    Gaussian, `{x : (x−μ)ᵀΣ⁻¹(x−μ) ≤ k}` with `k = χ²₂(ellipse_probability)`
+//!    (5.991 for the thesis' 95 %), does not meet the footprint, `P_f = 0`.
+//!    The thesis argues the neglected mass is at most `1 − ellipse_probability`
+//!    (the mass outside the ellipse), usually much less.
+//! 2. **Count.** Otherwise `P_f = (1/n)·#{i : μ + L·z_i ∈ sector}` with
+//!    `L·Lᵀ = Σ` ([`Gaussian2::cholesky_psd`], so a singular `Σ` works) and
+//!    `z_1 … z_n` a *fixed* set of standard-normal points drawn once at
+//!    construction. The thesis' remark that "any weighted discretization of
+//!    points across the ellipse could be precomputed" is the licence for the
+//!    fixed set: it makes the score a deterministic function of the
+//!    hypothesis, cheap (no random numbers in the hot loop), and identical
+//!    across threads.
+//!
+//! ## The point set
+//!
+//! `rand_pcg::Pcg64` seeded with `seed_from_u64(seed)`; each point is one
+//! Box–Muller pair from two consecutive `next_u64` outputs,
+//! `u₁ = (⌊x₁/2¹¹⌋ + 1)·2⁻⁵³ ∈ (0, 1]`, `u₂ = ⌊x₂/2¹¹⌋·2⁻⁵³ ∈ [0, 1)`,
+//! `z = √(−2 ln u₁)·(cos 2πu₂, sin 2πu₂)`. This is written out here rather
+//! than taken from `rand`'s distributions so that the set is value-stable
+//! across `rand` releases; a golden test pins it.
+//!
+//! No antithetic pairing is used: for the indicator of a sector, a pair
+//! `(z, −z)` is positively correlated whenever the sector is roughly
+//! symmetric about the mean (a feature deep in view), which can *double* the
+//! variance per point; the plain set keeps the simple binomial error bound
+//! `sd = √(P(1−P)/n)`.
+//!
+//! ## Cost
+//!
+//! The count loop is branch-free over structure-of-arrays coordinates
+//! (`p = μ + L·z`, then `|p|² ≤ R²` and the angular test
+//! `p_x ≥ 0 ∧ p_x² ≥ |p|²·cos²α` for `α ≤ π/2`, `p_x ≥ 0 ∨ p_x² ≤ |p|²·cos²α`
+//! otherwise — exactly [`Sector::contains_local`], with no square root or
+//! `atan2`). The gate rejects far features with a few flops before any
+//! trigonometry: the ellipse lies within the disc of radius `√(k·λ_max)`
+//! around `μ`, so if that disc misses the sector so does the ellipse; only
+//! features whose disc touches the sector while their mean lies outside it
+//! reach the exact ellipse test [`Sector::ellipse_meets`].
+//!
+//! Measured (criterion, release, x86-64 baseline SSE2, on a shared 2-core
+//! machine), sector R = 20 m, α = π/8, covariance `[[1.2, 0.3], [0.3, 0.8]]`:
+//! n = 128 with the mean in view ≈ 0.13 µs (the count loop vectorises to
+//! ≈ 1 ns per point), n = 1024 ≈ 0.9 µs; beyond range ≈ 4 ns; in range but
+//! behind ≈ 8 ns (the half-angle's sine and cosine are stored in the
+//! [`Sector`]); mean just outside an edge with the ellipse reaching in (the
+//! exact test runs, then the count) ≈ 0.19 µs at n = 128; a near miss that
+//! only the exact test rejects ≈ 0.15–0.2 µs.
+//!
+//! ## The exact ellipse test
+//!
+//! The gate's last step is [`naps_geometry::Sector::ellipse_meets`], which
+//! decides `E ∩ S ≠ ∅` for the ellipse `E = {q ≤ k}` and the closed sector
+//! `S` rigorously — the mean in `S`, or the apex in `E`, or the ellipse's
+//! boundary curve entering `S`, found by a branch and bound on the curve's
+//! own angle, with no minimisation over the arc (its docs hold the proof). It
+//! lives in `naps-geometry`; an earlier version there sampled the arc and
+//! could miss a thin ellipse crossing it (a case with exact `P = 0.15` was
+//! found by the tests of this crate and is kept as a regression test). It
+//! answers "meets" when in doubt (tangency to rounding), the conservative
+//! side for a gate: it only costs a count.
+
+use crate::{FootprintProbability, NiError, cov_entries, is_finite_gaussian};
+use naps_geometry::{Gaussian2, Sector, Vec2, chi2_quantile};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+
+/// The largest point set [`MonteCarlo::new`] accepts (2²⁴ points, 256 MiB).
+pub const MAX_POINTS: usize = 1 << 24;
+
+/// The Monte Carlo footprint probability with a fixed standard-normal point set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonteCarlo {
+    /// First coordinates of the standard-normal points.
+    zx: Vec<f64>,
+    /// Second coordinates.
+    zy: Vec<f64>,
+    seed: u64,
+    ellipse_probability: f64,
+    gate: f64,
+}
+
+impl MonteCarlo {
+    /// A point set of `n_points` standard-normal points drawn from `Pcg64`
+    /// seeded with `seed`, and a gate at the `ellipse_probability` ellipse
+    /// (0.95 in the thesis).
+    ///
+    /// # Errors
+    /// [`NiError::CountOutOfRange`] unless `1 ≤ n_points ≤ MAX_POINTS`;
+    /// [`NiError::OutOfRange`] unless `0 < ellipse_probability < 1`.
+    pub fn new(n_points: usize, seed: u64, ellipse_probability: f64) -> Result<Self, NiError> {
+        if !(1..=MAX_POINTS).contains(&n_points) {
+            return Err(NiError::CountOutOfRange {
+                what: "Monte Carlo point count",
+                value: n_points,
+                min: 1,
+                max: MAX_POINTS,
+            });
+        }
+        if !(ellipse_probability > 0.0 && ellipse_probability < 1.0) {
+            return Err(NiError::OutOfRange {
+                what: "Monte Carlo gate ellipse probability",
+                value: ellipse_probability,
+                rule: "must be within (0, 1)",
+            });
+        }
+        let gate = chi2_quantile(2, ellipse_probability)?;
+        let mut rng = Pcg64::seed_from_u64(seed);
+        let mut zx = Vec::with_capacity(n_points);
+        let mut zy = Vec::with_capacity(n_points);
+        for _ in 0..n_points {
+            let (x, y) = box_muller(&mut rng);
+            zx.push(x);
+            zy.push(y);
+        }
+        Ok(Self { zx, zy, seed, ellipse_probability, gate })
+    }
+
+    /// The gate `k = χ²₂(ellipse_probability)` (5.991 for 0.95).
+    #[inline]
+    pub fn gate(&self) -> f64 {
+        self.gate
+    }
+
+    /// The number of points `n`.
+    #[inline]
+    pub fn n_points(&self) -> usize {
+        self.zx.len()
+    }
+
+    /// The seed the point set was drawn with.
+    #[inline]
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The probability of the gate ellipse.
+    #[inline]
+    pub fn ellipse_probability(&self) -> f64 {
+        self.ellipse_probability
+    }
+
+    /// The `i`-th standard-normal point `z_i`, if `i < n`.
+    #[inline]
+    pub fn point(&self, i: usize) -> Option<Vec2> {
+        Some(Vec2::new(*self.zx.get(i)?, *self.zy.get(i)?))
+    }
+
+    /// Whether the gate ellipse of `g` meets the footprint (step 1 of the
+    /// module docs). `false` for a Gaussian with non-finite entries.
+    pub fn passes_gate(&self, g: &Gaussian2, sector: &Sector) -> bool {
+        if !is_finite_gaussian(g) {
+            return false;
+        }
+        let (mx, my) = (g.mean[0], g.mean[1]);
+        let (sxx, sxy, syy) = cov_entries(g);
+        let half_trace = 0.5 * (sxx + syy);
+        let spread = (0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy).sqrt();
+        let reach2 = self.gate * (half_trace + spread).max(0.0);
+        let reach = reach2.sqrt();
+        let range = sector.range();
+        let n2 = mx * mx + my * my;
+        // Beyond range: the disc of radius `reach` around μ misses the range circle.
+        let far = range + reach;
+        if n2 > far * far {
+            return false;
+        }
+        if sector.contains_local(&g.mean) {
+            return true;
+        }
+        // Outside the wedge: distance from μ to the two straight edges.
+        let (sh, ch) = (sector.sin_half_angle(), sector.cos_half_angle());
+        let in_wedge =
+            if ch >= 0.0 { mx >= 0.0 && mx * mx >= n2 * ch * ch } else { mx >= 0.0 || mx * mx <= n2 * ch * ch };
+        if !in_wedge {
+            let edge_dist2 = |ey: f64| {
+                let t = (mx * ch + my * ey).clamp(0.0, range);
+                let (dx, dy) = (mx - t * ch, my - t * ey);
+                dx * dx + dy * dy
+            };
+            if edge_dist2(sh).min(edge_dist2(-sh)) > reach2 {
+                return false;
+            }
+        }
+        sector.ellipse_meets(g, self.gate)
+    }
+
+    /// The number of mapped points `μ + L·z_i` inside the sector, ungated
+    /// (0 for a Gaussian with non-finite entries).
+    ///
+    /// A point is counted exactly when `sector.contains_local(&p)` holds for
+    /// `p = (μ_x + L₁₁·z_x, μ_y + (L₂₁·z_x + L₂₂·z_y))` (with `L` from
+    /// [`Gaussian2::cholesky_psd`]); the loop replicates that test's
+    /// arithmetic operation for operation.
+    pub fn count_in_sector(&self, g: &Gaussian2, sector: &Sector) -> usize {
+        if !is_finite_gaussian(g) {
+            return 0;
+        }
+        let l = g.cholesky_psd();
+        let (l11, l21, l22) = (l[(0, 0)], l[(1, 0)], l[(1, 1)]);
+        let (mx, my) = (g.mean[0], g.mean[1]);
+        let range = sector.range();
+        let r2max = range * range;
+        let ch = sector.cos_half_angle();
+        let c2 = ch * ch;
+        let mut count = 0usize;
+        if ch >= 0.0 {
+            for (&x, &y) in self.zx.iter().zip(&self.zy) {
+                let px = mx + l11 * x;
+                let py = my + (l21 * x + l22 * y);
+                let r2 = px * px + py * py;
+                let inside = (r2 <= r2max) & (px >= 0.0) & (px * px >= r2 * c2);
+                count += usize::from(inside);
+            }
+        } else {
+            for (&x, &y) in self.zx.iter().zip(&self.zy) {
+                let px = mx + l11 * x;
+                let py = my + (l21 * x + l22 * y);
+                let r2 = px * px + py * py;
+                let inside = (r2 <= r2max) & ((px >= 0.0) | (px * px <= r2 * c2));
+                count += usize::from(inside);
+            }
+        }
+        count
+    }
+}
+
+impl FootprintProbability for MonteCarlo {
+    /// 0 when the gate fails, else [`MonteCarlo::count_in_sector`]` / n`.
+    #[inline]
+    fn probability(&self, g: &Gaussian2, sector: &Sector) -> f64 {
+        if !self.passes_gate(g, sector) {
+            return 0.0;
+        }
+        let n = self.zx.len().max(1);
+        (self.count_in_sector(g, sector) as f64 / n as f64).clamp(0.0, 1.0)
+    }
+}
+
+/// One standard-normal point by Box–Muller from two `u64` draws (module docs).
+#[inline]
+fn box_muller(rng: &mut Pcg64) -> (f64, f64) {
+    const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
+    let u1 = ((rng.next_u64() >> 11) + 1) as f64 * SCALE;
+    let u2 = (rng.next_u64() >> 11) as f64 * SCALE;
+    let r = (-2.0 * u1.ln()).sqrt();
+    let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+    (r * c, r * s)
+}

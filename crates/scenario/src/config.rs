@@ -1,0 +1,957 @@
+//! The configuration: every number of the model, the Table 4.1 baseline, and
+//! TOML reading (merged over a base), writing (canonical, commented),
+//! overriding by key path and fingerprinting.
+
+use crate::error::{ConfigError, Location};
+use naps_geometry::{Mat2, Mat3, Sector};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::LazyLock;
+use toml::{Table, Value};
+
+/// The embedded baseline (Table 4.1 of the thesis plus the SPEC's choices).
+pub const BASELINE_TOML: &str = include_str!("../../../fixtures/baseline.toml");
+
+/// The whole configuration of a mission (SPEC §2–8).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// The feature field and its a-priori map (SPEC §2).
+    pub world: WorldConfig,
+    /// The vehicle: motion limits, odometry noise, initial uncertainty (SPEC §3).
+    pub robot: RobotConfig,
+    /// The forward-looking sonar (SPEC §4).
+    pub sensor: SensorConfig,
+    /// The multi-hypothesis EKF and its pruning (SPEC §5–6).
+    pub estimator: EstimatorConfig,
+    /// How the negative-information term is computed (SPEC §7).
+    pub negative_info: NegativeInfoConfig,
+    /// The plan and the end of a mission (SPEC §3).
+    pub mission: MissionConfig,
+}
+
+/// The feature field (SPEC §2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldConfig {
+    /// Rows of the a-priori grid (along North).
+    pub rows: usize,
+    /// Columns of the a-priori grid (along East).
+    pub cols: usize,
+    /// Spacing `d` of the grid, metres.
+    pub spacing: f64,
+    /// `D_offset`: each node is displaced by `offset·d` in a uniform direction.
+    pub offset: f64,
+    /// `σ_E` of each a-priori feature (East–West), metres.
+    pub feature_sigma_e: f64,
+    /// `σ_N` of each a-priori feature (North–South), metres.
+    pub feature_sigma_n: f64,
+    /// Visibility `v`: detection probability of a feature in the footprint.
+    pub visibility: f64,
+    /// Mean number of clutter detections per scan (extension; 0 in the thesis).
+    pub clutter_rate: f64,
+}
+
+/// The vehicle (SPEC §3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// Largest advance per step, metres.
+    pub max_step: f64,
+    /// Largest turn per step, degrees.
+    pub max_turn_deg: f64,
+    /// Odometry noise σ of `(x, y, θ)` per step: metres, metres, degrees.
+    pub odometry_sigma: [f64; 3],
+    /// σ of the initial pose `(E, N, θ)`: metres, metres, degrees.
+    pub initial_sigma: [f64; 3],
+    /// Initial-σ coefficient multiplying `initial_sigma` (Figure 4-6).
+    pub initial_sigma_scale: f64,
+}
+
+/// The forward-looking sonar (SPEC §4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorConfig {
+    /// Footprint radius `R`, metres.
+    pub range: f64,
+    /// Footprint half-angle `α`, degrees.
+    pub half_angle_deg: f64,
+    /// Range noise σ_r, metres.
+    pub sigma_range: f64,
+    /// Bearing noise σ_b, degrees.
+    pub sigma_bearing_deg: f64,
+}
+
+/// The multi-hypothesis EKF (SPEC §5–6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorConfig {
+    /// `H`: hypotheses kept after pruning.
+    pub max_hypotheses: usize,
+    /// `χ_B`: Bhattacharyya-coefficient threshold of the pose-similarity prune.
+    pub bhattacharyya_threshold: f64,
+    /// `λ`: score reward per measurement matched to an a-priori feature.
+    pub match_weight: f64,
+    /// Probability of the individual and joint compatibility gates.
+    pub gate_probability: f64,
+    /// Hypotheses whose cumulative score falls below this are pruned.
+    pub min_score: f64,
+    /// Whether `N_f` also counts matches to features the hypothesis created.
+    pub count_created_matches: bool,
+}
+
+/// How `P_f` and the negative-information term are computed (SPEC §7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NegativeInfoConfig {
+    /// The integration method.
+    pub method: NiMethod,
+    /// `v_ap`: the a-priori visibility the estimates start from.
+    pub prior_visibility: f64,
+    /// `a`: gain of the visibility IIR filter.
+    pub iir_gain: f64,
+    /// Probability mass of the ellipse that must meet the footprint.
+    pub ellipse_probability: f64,
+    /// Points of the fixed Monte Carlo set.
+    pub mc_points: usize,
+    /// Seed of the fixed Monte Carlo set (at most 2⁶³ − 1: TOML integers are signed 64-bit).
+    pub mc_seed: u64,
+    /// Absolute tolerance of the exact quadrature.
+    pub exact_tolerance: f64,
+    /// Cell size of the scan-count grid, metres.
+    pub grid_cell: f64,
+    /// `n_d`: detections that confirm a feature (grid method).
+    pub grid_confirm_detections: u32,
+    /// Prior weight, in scans, of `prior_visibility` in the grid method's visibility estimate.
+    pub grid_prior_scans: f64,
+    /// Floor of the miss probability `1 − v̂·P_f` inside the logarithm.
+    pub min_miss_probability: f64,
+    /// Whether `C_neg` is evaluated on the updated (posterior) or predicted (prior) estimate.
+    pub evaluate_on: NiState,
+}
+
+/// The mission plan and its end (SPEC §3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionConfig {
+    /// The plan.
+    pub plan: Plan,
+    /// Arc length between survey waypoints, metres.
+    pub waypoint_spacing: f64,
+    /// How far the survey leaves the field, in units of the spacing.
+    pub survey_overshoot: f64,
+    /// Largest advance per step while seeking, metres.
+    pub seek_max_step: f64,
+    /// Seek steps allowed.
+    pub seek_max_steps: usize,
+    /// Seeking ends when the ML estimate is this close to the target, metres.
+    pub arrive_radius: f64,
+    /// `d_s`: success radius, metres.
+    pub success_radius: f64,
+}
+
+/// The method that computes `P_f` (SPEC §7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NiMethod {
+    /// Numerical quadrature of the Gaussian over the sector (the reference).
+    Exact,
+    /// Mean of the indicator over a fixed set of Gaussian points [3.3.2].
+    MonteCarlo,
+    /// Scan counts on a regular grid [3.3.3].
+    Grid,
+}
+
+/// Which estimate of a hypothesis the negative information is evaluated on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NiState {
+    /// After this step's measurement update.
+    Posterior,
+    /// After the prediction, before the update.
+    Prior,
+}
+
+/// The mission plan [4.1.1, 4.3.3].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Plan {
+    /// Survey, then seek the target.
+    Standard,
+    /// Survey, but seek as soon as the ML hypothesis matches the target.
+    GreedyIfSeeTarget,
+    /// Seek from the first step.
+    DirectGreedy,
+}
+
+impl NiMethod {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            NiMethod::Exact => "exact",
+            NiMethod::MonteCarlo => "monte_carlo",
+            NiMethod::Grid => "grid",
+        }
+    }
+}
+
+impl NiState {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            NiState::Posterior => "posterior",
+            NiState::Prior => "prior",
+        }
+    }
+}
+
+impl Plan {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Plan::Standard => "standard",
+            Plan::GreedyIfSeeTarget => "greedy_if_see_target",
+            Plan::DirectGreedy => "direct_greedy",
+        }
+    }
+
+    /// Every plan, in the order of Figure 4-5.
+    pub const ALL: [Plan; 3] = [Plan::Standard, Plan::GreedyIfSeeTarget, Plan::DirectGreedy];
+}
+
+impl RobotConfig {
+    /// The odometry covariance `Q = diag(σ_x², σ_y², σ_θ²)` per step, θ in radians.
+    pub fn odometry_cov(&self) -> Mat3 {
+        let [x, y, t] = self.odometry_sigma;
+        let t = t.to_radians();
+        Mat3::from_diagonal(&naps_geometry::Vec3::new(x * x, y * y, t * t))
+    }
+
+    /// The initial pose covariance `diag((s·σ_E)², (s·σ_N)², (s·σ_θ)²)`,
+    /// `s` = `initial_sigma_scale`, θ in radians.
+    pub fn initial_cov(&self) -> Mat3 {
+        let s = self.initial_sigma_scale;
+        let [e, n, t] = self.initial_sigma;
+        let (e, n, t) = (s * e, s * n, s * t.to_radians());
+        Mat3::from_diagonal(&naps_geometry::Vec3::new(e * e, n * n, t * t))
+    }
+
+    /// The largest turn per step, radians.
+    pub fn max_turn(&self) -> f64 {
+        self.max_turn_deg.to_radians()
+    }
+}
+
+impl SensorConfig {
+    /// The footprint sector.
+    ///
+    /// # Errors
+    /// [`ConfigError::Invalid`] naming `sensor.range` or `sensor.half_angle_deg`
+    /// when they do not make a sector (never for a validated configuration).
+    pub fn sector(&self) -> Result<Sector, ConfigError> {
+        Sector::new(self.range, self.half_angle()).map_err(|_| {
+            if !(self.range > 0.0 && self.range.is_finite()) {
+                invalid("sensor.range", self.range, "must be > 0")
+            } else {
+                invalid("sensor.half_angle_deg", self.half_angle_deg, "must be within (0, 180)")
+            }
+        })
+    }
+
+    /// The measurement noise covariance `diag(σ_r², σ_b²)`, bearing in radians.
+    pub fn noise_cov(&self) -> Mat2 {
+        let b = self.sigma_bearing_deg.to_radians();
+        Mat2::new(self.sigma_range * self.sigma_range, 0.0, 0.0, b * b)
+    }
+
+    /// The half-angle `α`, radians.
+    pub fn half_angle(&self) -> f64 {
+        self.half_angle_deg.to_radians()
+    }
+}
+
+impl WorldConfig {
+    /// The a-priori covariance of every feature, `diag(σ_E², σ_N²)`.
+    pub fn feature_cov(&self) -> Mat2 {
+        Mat2::new(self.feature_sigma_e * self.feature_sigma_e, 0.0, 0.0, self.feature_sigma_n * self.feature_sigma_n)
+    }
+
+    /// The number of features, `rows · cols` (saturating).
+    pub fn n_features(&self) -> usize {
+        self.rows.saturating_mul(self.cols)
+    }
+}
+
+pub(crate) fn invalid(path: &str, value: impl std::fmt::Display, rule: impl Into<String>) -> ConfigError {
+    ConfigError::Invalid { origin: None, path: path.to_string(), value: value.to_string(), rule: rule.into() }
+}
+
+/// One key of the canonical serialization: its table, name, value and comment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigKey {
+    /// The table, e.g. `world`.
+    pub table: &'static str,
+    /// The key within the table, e.g. `visibility`.
+    pub key: &'static str,
+    /// The value.
+    pub value: Value,
+    /// The documentation comment: unit, source (`Table 4.1`, or
+    /// `[choice] SPEC §x: reason`), and the allowed values of a choice.
+    pub comment: &'static str,
+}
+
+impl ConfigKey {
+    /// The dotted path `table.key`.
+    pub fn path(&self) -> String {
+        format!("{}.{}", self.table, self.key)
+    }
+}
+
+/// The tables of a configuration, in canonical order, with their headings.
+pub const TABLES: [(&str, &str); 6] = [
+    ("world", "The feature field and its a-priori map (SPEC §2, thesis §4.1.1)."),
+    ("robot", "The vehicle (SPEC §3)."),
+    ("sensor", "The forward-looking sonar (SPEC §4)."),
+    ("estimator", "The multi-hypothesis EKF and its pruning (SPEC §5–6, thesis §4.1.2)."),
+    ("negative_info", "The negative-information term C_neg (SPEC §7, thesis §3.2–3.3)."),
+    ("mission", "The plan and the end of a mission (SPEC §3, thesis §4.1.1)."),
+];
+
+fn float(v: f64) -> Value {
+    Value::Float(v)
+}
+
+fn int(v: impl TryInto<i64>) -> Value {
+    // Values beyond i64 cannot be written in TOML; they only occur in configurations
+    // that `validate` rejects, and are written saturated.
+    Value::Integer(v.try_into().unwrap_or(i64::MAX))
+}
+
+fn floats(v: &[f64]) -> Value {
+    Value::Array(v.iter().copied().map(Value::Float).collect())
+}
+
+fn string(s: &str) -> Value {
+    Value::String(s.to_string())
+}
+
+impl Config {
+    /// The baseline: `fixtures/baseline.toml`, embedded at compile time
+    /// (Table 4.1 of the thesis and the SPEC's choices).
+    pub fn baseline() -> Config {
+        static BASELINE: LazyLock<Config> =
+            LazyLock::new(|| toml::from_str::<Config>(BASELINE_TOML).unwrap_or_else(|_| Config::table_4_1()));
+        BASELINE.clone()
+    }
+
+    /// The baseline written out in code: the fallback of [`Config::baseline`]
+    /// should the embedded file fail to parse, which the crate's tests rule
+    /// out (they assert that the file parses to exactly this value).
+    pub(crate) fn table_4_1() -> Config {
+        Config {
+            world: WorldConfig {
+                rows: 4,
+                cols: 4,
+                spacing: 10.0,
+                offset: 0.0,
+                feature_sigma_e: 1.0,
+                feature_sigma_n: 1.0,
+                visibility: 0.9,
+                clutter_rate: 0.0,
+            },
+            robot: RobotConfig {
+                max_step: 4.0,
+                max_turn_deg: 90.0,
+                odometry_sigma: [0.10, 0.10, 1.0],
+                initial_sigma: [4.0, 8.0, 2.0],
+                initial_sigma_scale: 1.0,
+            },
+            sensor: SensorConfig { range: 20.0, half_angle_deg: 22.5, sigma_range: 0.03, sigma_bearing_deg: 0.125 },
+            estimator: EstimatorConfig {
+                max_hypotheses: 30,
+                bhattacharyya_threshold: 0.729,
+                match_weight: 12.0,
+                gate_probability: 0.95,
+                min_score: -10000.0,
+                count_created_matches: false,
+            },
+            negative_info: NegativeInfoConfig {
+                method: NiMethod::MonteCarlo,
+                prior_visibility: 0.9,
+                iir_gain: 0.1,
+                ellipse_probability: 0.95,
+                mc_points: 128,
+                mc_seed: 20110509,
+                exact_tolerance: 1e-6,
+                grid_cell: 1.0,
+                grid_confirm_detections: 1,
+                grid_prior_scans: 10.0,
+                min_miss_probability: 1e-9,
+                evaluate_on: NiState::Posterior,
+            },
+            mission: MissionConfig {
+                plan: Plan::Standard,
+                waypoint_spacing: 3.0,
+                survey_overshoot: 1.5,
+                seek_max_step: 2.0,
+                seek_max_steps: 40,
+                arrive_radius: 0.25,
+                success_radius: 1.5,
+            },
+        }
+    }
+
+    /// Parses `text` (TOML) and merges it over the baseline, then validates.
+    /// A table in the text replaces only the keys it names, so
+    /// `"[world]\nvisibility = 0.5"` is a complete configuration.
+    /// `origin` (a file name) prefixes every message.
+    ///
+    /// # Errors
+    /// [`ConfigError::Syntax`] (with line and column), [`ConfigError::UnknownKey`]
+    /// (with the full key path), [`ConfigError::WrongType`] (with line and
+    /// column) or [`ConfigError::Invalid`].
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Config, ConfigError> {
+        Config::baseline().merge_toml_str(text, origin)
+    }
+
+    /// As [`Config::from_toml_str`], but merged over `self` instead of the
+    /// baseline (for layered configurations).
+    ///
+    /// # Errors
+    /// As [`Config::from_toml_str`].
+    pub fn merge_toml_str(&self, text: &str, origin: &str) -> Result<Config, ConfigError> {
+        let user: Table = text.parse::<Table>().map_err(|e| ConfigError::Syntax {
+            origin: origin.to_string(),
+            message: e.to_string().trim_end().into(),
+        })?;
+        let spans = toml::de::DeTable::parse(text).ok();
+        let source = Source { text, spans: spans.as_ref().map(|s| s.get_ref()) };
+        self.merge_table(&user, Some(&source)).map_err(|e| e.with_origin(origin))
+    }
+
+    /// Reads a TOML file and merges it over the baseline ([`Config::from_toml_str`]).
+    ///
+    /// # Errors
+    /// [`ConfigError::Read`] naming the path when the file cannot be read; otherwise
+    /// as [`Config::from_toml_str`], with the path as origin.
+    pub fn from_file(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::Read { path: path.to_path_buf(), reason: io_reason(&e) })?;
+        Config::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Every key with its value and comment, in canonical order.
+    pub fn keys(&self) -> Vec<ConfigKey> {
+        let w = &self.world;
+        let r = &self.robot;
+        let s = &self.sensor;
+        let e = &self.estimator;
+        let n = &self.negative_info;
+        let m = &self.mission;
+        let k = |table, key, value, comment| ConfigKey { table, key, value, comment };
+        vec![
+            k(
+                "world",
+                "rows",
+                int(w.rows),
+                "rows of the a-priori grid, along North [Table 4.1: a 4 × 4 field, Fig. 4-1]",
+            ),
+            k("world", "cols", int(w.cols), "columns of the a-priori grid, along East [Table 4.1]"),
+            k("world", "spacing", float(w.spacing), "m, distance d between neighbouring nodes [Table 4.1]"),
+            k(
+                "world",
+                "offset",
+                float(w.offset),
+                "× spacing, D_offset: each node moved by offset·d in a uniform direction [Table 4.1; Fig. 4-4 sweeps 0…0.6]",
+            ),
+            k(
+                "world",
+                "feature_sigma_e",
+                float(w.feature_sigma_e),
+                "m, a-priori σ_E (East–West) of every feature; true f_k ~ N(m_k, diag(σ_E², σ_N²)) [Table 4.1]",
+            ),
+            k(
+                "world",
+                "feature_sigma_n",
+                float(w.feature_sigma_n),
+                "m, a-priori σ_N (North–South) of every feature [Table 4.1; Fig. 4-8 sweeps both 0…2]",
+            ),
+            k(
+                "world",
+                "visibility",
+                float(w.visibility),
+                "probability v that a feature in the footprint is detected on a scan [Table 4.1; Fig. 4-2 sweeps 0…1]",
+            ),
+            k(
+                "world",
+                "clutter_rate",
+                float(w.clutter_rate),
+                "mean spurious detections per scan, uniform over the footprint [choice] SPEC §2: extension, the thesis has none",
+            ),
+            k("robot", "max_step", float(r.max_step), "m, largest advance per step [Table 4.1]"),
+            k("robot", "max_turn_deg", float(r.max_turn_deg), "deg, largest turn per step [Table 4.1]"),
+            k(
+                "robot",
+                "odometry_sigma",
+                floats(&r.odometry_sigma),
+                "[m, m, deg], odometry noise σ of (x, y, θ) per step, Q = diag(σ²) [choice] SPEC §3: the thesis gives none",
+            ),
+            k(
+                "robot",
+                "initial_sigma",
+                floats(&r.initial_sigma),
+                "[m, m, deg], σ of the initial pose (East–West, North–South, heading) [Table 4.1]",
+            ),
+            k(
+                "robot",
+                "initial_sigma_scale",
+                float(r.initial_sigma_scale),
+                "×, initial-σ coefficient multiplying initial_sigma [Fig. 4-6 sweeps 0…2.2]",
+            ),
+            k("sensor", "range", float(s.range), "m, footprint radius R [Table 4.1]"),
+            k(
+                "sensor",
+                "half_angle_deg",
+                float(s.half_angle_deg),
+                "deg, footprint half-angle [choice] SPEC §4: Table 4.1's 'sensor angle π/8' read as the half-angle (45° field of view)",
+            ),
+            k("sensor", "sigma_range", float(s.sigma_range), "m, range noise σ_r [Table 4.1]"),
+            k("sensor", "sigma_bearing_deg", float(s.sigma_bearing_deg), "deg, bearing noise σ_b [Table 4.1]"),
+            k("estimator", "max_hypotheses", int(e.max_hypotheses), "H, hypotheses kept after pruning [Table 4.1]"),
+            k(
+                "estimator",
+                "bhattacharyya_threshold",
+                float(e.bhattacharyya_threshold),
+                "χ_B: prune a hypothesis whose pose BC with a better one exceeds this [Table 4.1: 0.9³]",
+            ),
+            k(
+                "estimator",
+                "match_weight",
+                float(e.match_weight),
+                "λ, score per measurement matched to an a-priori feature [Table 4.1; Fig. 4-7 sweeps 0…24]",
+            ),
+            k(
+                "estimator",
+                "gate_probability",
+                float(e.gate_probability),
+                "probability of the individual (χ²₂) and joint (χ²₂ₖ) compatibility gates [thesis §4.1.2: 95%]",
+            ),
+            k(
+                "estimator",
+                "min_score",
+                float(e.min_score),
+                "prune hypotheses whose cumulative score is below this [choice] SPEC §6: 'very low, rarely active' (§4.1.2)",
+            ),
+            k(
+                "estimator",
+                "count_created_matches",
+                Value::Boolean(e.count_created_matches),
+                "true | false: N_f also counts matches to created features [choice] SPEC §6: §3.7 counts the a-priori map only",
+            ),
+            k(
+                "negative_info",
+                "method",
+                string(n.method.as_str()),
+                "\"exact\" | \"monte_carlo\" | \"grid\": how P_f is computed [choice] SPEC §7: Monte Carlo is the thesis' main method (§3.3.2)",
+            ),
+            k(
+                "negative_info",
+                "prior_visibility",
+                float(n.prior_visibility),
+                "v_ap, a-priori visibility the estimates start from [thesis §3.3.2; Fig. 4-2 series 'NAPS, v_ap = 0.9']",
+            ),
+            k(
+                "negative_info",
+                "iir_gain",
+                float(n.iir_gain),
+                "a, gain of the visibility filter v̂ ← a·y + (1−a)·v̂ [SPEC §7, thesis eq. 3.15]",
+            ),
+            k(
+                "negative_info",
+                "ellipse_probability",
+                float(n.ellipse_probability),
+                "mass of the ellipse that must meet the footprint before P_f is integrated [thesis §3.3.2: 95%]",
+            ),
+            k(
+                "negative_info",
+                "mc_points",
+                int(n.mc_points),
+                "N, points of the fixed standard-normal set of the Monte Carlo integral [choice] SPEC §7: the thesis gives no number",
+            ),
+            k(
+                "negative_info",
+                "mc_seed",
+                int(n.mc_seed),
+                "seed of the fixed Monte Carlo point set, the same for every mission [choice] SPEC §7: a precomputed set (§3.3.2)",
+            ),
+            k(
+                "negative_info",
+                "exact_tolerance",
+                float(n.exact_tolerance),
+                "absolute tolerance of the exact quadrature of P_f [choice] SPEC §7",
+            ),
+            k("negative_info", "grid_cell", float(n.grid_cell), "m, cell size of the scan-count grid [choice] SPEC §7"),
+            k(
+                "negative_info",
+                "grid_confirm_detections",
+                int(n.grid_confirm_detections),
+                "n_d, detections that confirm a feature in the grid method [choice] SPEC §7 (n_d = 1 gives ŝ·ln(1−v))",
+            ),
+            k(
+                "negative_info",
+                "grid_prior_scans",
+                float(n.grid_prior_scans),
+                "scans' worth of weight behind prior_visibility in the grid method's estimate d_f/ŝ_f [choice] SPEC §7: v̂ is undefined before a scan",
+            ),
+            k(
+                "negative_info",
+                "min_miss_probability",
+                float(n.min_miss_probability),
+                "floor of 1 − v̂·P_f inside the logarithm, so ln stays finite as v̂·P_f → 1 [choice] SPEC §7",
+            ),
+            k(
+                "negative_info",
+                "evaluate_on",
+                string(n.evaluate_on.as_str()),
+                "\"posterior\" | \"prior\": C_neg on the estimate after or before this step's update [choice] SPEC §7",
+            ),
+            k(
+                "mission",
+                "plan",
+                string(m.plan.as_str()),
+                "\"standard\" | \"greedy_if_see_target\" | \"direct_greedy\" [thesis §4.1.1, §4.3.3; Fig. 4-5]",
+            ),
+            k(
+                "mission",
+                "waypoint_spacing",
+                float(m.waypoint_spacing),
+                "m, arc length between survey waypoints [choice] SPEC §3: the 'trajectory step', below max_step so the robot catches up",
+            ),
+            k(
+                "mission",
+                "survey_overshoot",
+                float(m.survey_overshoot),
+                "× spacing, how far the survey leaves the field north and south; the nominal start is as far south [SPEC §3]",
+            ),
+            k(
+                "mission",
+                "seek_max_step",
+                float(m.seek_max_step),
+                "m, largest advance per step while seeking the target [choice] SPEC §3: the 'reduced homing speed' (§4.1.1)",
+            ),
+            k(
+                "mission",
+                "seek_max_steps",
+                int(m.seek_max_steps),
+                "seek steps before the mission ends [choice] SPEC §3: 'a limited amount of steps' (§4.1.1)",
+            ),
+            k(
+                "mission",
+                "arrive_radius",
+                float(m.arrive_radius),
+                "m, seeking ends when the ML hypothesis puts the robot this close to the target [choice] SPEC §3",
+            ),
+            k(
+                "mission",
+                "success_radius",
+                float(m.success_radius),
+                "m, d_s: success when the true robot ends this close to the true target [Table 4.1]",
+            ),
+        ]
+    }
+
+    /// The configuration as a TOML table tree (the canonical key set).
+    pub fn to_table(&self) -> Table {
+        let mut root = Table::new();
+        for key in self.keys() {
+            if let Value::Table(t) = root.entry(key.table).or_insert_with(|| Value::Table(Table::new())) {
+                t.insert(key.key.to_string(), key.value);
+            }
+        }
+        root
+    }
+
+    /// The full configuration as canonical TOML: every table and key in a fixed
+    /// order, each key preceded by its comment (unit, source, `[choice]`s and
+    /// their options). Parsing it back gives `self` exactly (floats are written
+    /// in Rust's shortest round-trip form).
+    pub fn to_toml_string(&self) -> String {
+        let mut out = String::new();
+        out.push_str("# NAPS configuration (canonical form, written by `naps config --print`).\n");
+        out.push_str("# Sources: 'Table 4.1' = baseline of McClelland (2011); '[choice]' = a value the thesis\n");
+        out.push_str("# does not give, chosen in SPEC.md (listed in docs/MODEL.md). A file may name only\n");
+        out.push_str("# the keys it changes: it is merged over this baseline.\n");
+        let keys = self.keys();
+        for (table, heading) in TABLES {
+            out.push_str(&format!("\n# {heading}\n[{table}]\n"));
+            for key in keys.iter().filter(|k| k.table == table) {
+                out.push_str(&format!("# {}\n{} = {}\n", key.comment, key.key, format_value(&key.value)));
+            }
+        }
+        out
+    }
+
+    /// A stable 64-bit FNV-1a hash of the canonical values (`table.key = value`
+    /// lines, without comments), as 16 lower-case hex digits. Equal
+    /// configurations have equal fingerprints on every platform and run.
+    pub fn fingerprint(&self) -> String {
+        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+        for key in self.keys() {
+            let line = format!("{}.{} = {}\n", key.table, key.key, format_value(&key.value));
+            for b in line.bytes() {
+                hash ^= u64::from(b);
+                hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        }
+        format!("{hash:016x}")
+    }
+
+    /// The value at a dotted key path: `"world.visibility"`, a whole table
+    /// `"world"`, or an array element `"robot.odometry_sigma[2]"`.
+    ///
+    /// # Errors
+    /// [`ConfigError::UnknownKey`] naming the path.
+    pub fn get_path(&self, path: &str) -> Result<Value, ConfigError> {
+        let (keys, index) = split_path(path)?;
+        let root = self.to_table();
+        let value = lookup(&root, &keys, path)?;
+        match index {
+            None => Ok(value.clone()),
+            Some(i) => match value {
+                Value::Array(a) => a.get(i).cloned().ok_or_else(|| unknown(path, Vec::new())),
+                _ => Err(unknown(path, Vec::new())),
+            },
+        }
+    }
+
+    /// A copy with the value at `path` (as for [`Config::get_path`]) replaced by
+    /// `value`, re-read and validated. An integer is accepted for a float key;
+    /// a table replaces only the keys it names.
+    ///
+    /// # Errors
+    /// [`ConfigError::UnknownKey`] for a path the configuration does not have,
+    /// [`ConfigError::WrongType`] for a value of the wrong type,
+    /// [`ConfigError::Invalid`] when the result breaks a rule.
+    pub fn with_override(&self, path: &str, value: Value) -> Result<Config, ConfigError> {
+        let (keys, index) = split_path(path)?;
+        let root = self.to_table();
+        let current = lookup(&root, &keys, path)?;
+        let value = match index {
+            None => value,
+            Some(i) => match current {
+                Value::Array(a) if i < a.len() => {
+                    let mut a = a.clone();
+                    a[i] = value;
+                    Value::Array(a)
+                }
+                _ => return Err(unknown(path, Vec::new())),
+            },
+        };
+        let mut user = Table::new();
+        let mut slot = &mut user;
+        for (n, key) in keys.iter().enumerate() {
+            if n + 1 == keys.len() {
+                slot.insert(key.clone(), value);
+                break;
+            }
+            let next = slot.entry(key.clone()).or_insert_with(|| Value::Table(Table::new()));
+            match next {
+                Value::Table(t) => slot = t,
+                _ => return Err(unknown(path, Vec::new())),
+            }
+        }
+        self.merge_table(&user, None)
+    }
+
+    /// Merges `user` over `self`: checks keys against the canonical key set,
+    /// replaces the named leaves, deserializes and validates.
+    fn merge_table(&self, user: &Table, source: Option<&Source<'_>>) -> Result<Config, ConfigError> {
+        let mut merged = self.to_table();
+        let mut leaves = Vec::new();
+        merge_into(&mut merged, user, &mut Vec::new(), source, &mut leaves)?;
+        let config = match Value::Table(merged).try_into::<Config>() {
+            Ok(c) => c,
+            Err(whole) => return Err(self.find_wrong_type(&leaves, source, whole.message())),
+        };
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Finds the user leaf that fails to deserialize, by trying each one alone over `self`.
+    fn find_wrong_type(
+        &self,
+        leaves: &[(Vec<String>, Value)],
+        source: Option<&Source<'_>>,
+        fallback: &str,
+    ) -> ConfigError {
+        for (path, value) in leaves {
+            let mut candidate = self.to_table();
+            set_leaf(&mut candidate, path, value.clone());
+            if let Err(e) = Value::Table(candidate).try_into::<Config>() {
+                return ConfigError::WrongType {
+                    origin: None,
+                    path: path.join("."),
+                    location: source.and_then(|s| s.locate(path, false)),
+                    message: e.message().to_string(),
+                };
+            }
+        }
+        ConfigError::WrongType { origin: None, path: String::new(), location: None, message: fallback.to_string() }
+    }
+}
+
+/// The user's text, for locating keys and values.
+struct Source<'a> {
+    text: &'a str,
+    spans: Option<&'a toml::de::DeTable<'a>>,
+}
+
+impl Source<'_> {
+    /// The location of the key (`key = true`) or of the value at `path`.
+    fn locate(&self, path: &[String], key: bool) -> Option<Location> {
+        let mut table = self.spans?;
+        for (n, name) in path.iter().enumerate() {
+            let (k, v) = table.iter().find(|(k, _)| k.get_ref().as_ref() == name.as_str())?;
+            if n + 1 == path.len() {
+                let span = if key { k.span() } else { v.span() };
+                return Some(Location::of_offset(self.text, span.start));
+            }
+            match v.get_ref() {
+                toml::de::DeValue::Table(t) => table = t,
+                _ => return None,
+            }
+        }
+        None
+    }
+}
+
+/// Recursively merges `user` into `base` (the canonical tree), rejecting keys
+/// `base` does not have, and collecting the replaced leaves.
+fn merge_into(
+    base: &mut Table,
+    user: &Table,
+    path: &mut Vec<String>,
+    source: Option<&Source<'_>>,
+    leaves: &mut Vec<(Vec<String>, Value)>,
+) -> Result<(), ConfigError> {
+    for (key, value) in user {
+        path.push(key.clone());
+        let known: Vec<String> = base.keys().cloned().collect();
+        match base.get_mut(key) {
+            None => {
+                return Err(ConfigError::UnknownKey {
+                    origin: None,
+                    path: path.join("."),
+                    location: source.and_then(|s| s.locate(path, true)),
+                    known: canonical_order(known),
+                });
+            }
+            Some(Value::Table(base_table)) => match value {
+                Value::Table(user_table) => merge_into(base_table, user_table, path, source, leaves)?,
+                other => {
+                    return Err(ConfigError::WrongType {
+                        origin: None,
+                        path: path.join("."),
+                        location: source.and_then(|s| s.locate(path, false)),
+                        message: format!("invalid type: {}, expected a table", other.type_str()),
+                    });
+                }
+            },
+            Some(slot) => {
+                *slot = value.clone();
+                leaves.push((path.clone(), value.clone()));
+            }
+        }
+        path.pop();
+    }
+    Ok(())
+}
+
+/// Lists table names in canonical order, other keys as given.
+fn canonical_order(mut known: Vec<String>) -> Vec<String> {
+    let rank = |k: &String| TABLES.iter().position(|(t, _)| t == k).unwrap_or(usize::MAX);
+    if known.iter().all(|k| rank(k) != usize::MAX) {
+        known.sort_by_key(rank);
+    } else {
+        let order: Vec<String> = Config::baseline().keys().iter().map(|k| k.key.to_string()).collect();
+        known.sort_by_key(|k| order.iter().position(|o| o == k).unwrap_or(usize::MAX));
+    }
+    known
+}
+
+fn set_leaf(root: &mut Table, path: &[String], value: Value) {
+    let mut table = root;
+    for (n, key) in path.iter().enumerate() {
+        if n + 1 == path.len() {
+            table.insert(key.clone(), value);
+            return;
+        }
+        match table.get_mut(key) {
+            Some(Value::Table(t)) => table = t,
+            _ => return,
+        }
+    }
+}
+
+fn unknown(path: &str, known: Vec<String>) -> ConfigError {
+    ConfigError::UnknownKey { origin: None, path: path.to_string(), location: None, known }
+}
+
+/// Splits `a.b[3]` into `(["a", "b"], Some(3))`.
+fn split_path(path: &str) -> Result<(Vec<String>, Option<usize>), ConfigError> {
+    let (body, index) = match path.strip_suffix(']').and_then(|p| p.rsplit_once('[')) {
+        Some((body, i)) => (body, Some(i.parse::<usize>().map_err(|_| unknown(path, Vec::new()))?)),
+        None => (path, None),
+    };
+    let keys: Vec<String> = body.split('.').map(str::to_string).collect();
+    if keys.iter().any(|k| k.is_empty()) {
+        return Err(unknown(path, Vec::new()));
+    }
+    Ok((keys, index))
+}
+
+fn lookup<'t>(root: &'t Table, keys: &[String], path: &str) -> Result<&'t Value, ConfigError> {
+    let Some((first, rest)) = keys.split_first() else {
+        return Err(unknown(path, Vec::new()));
+    };
+    let mut value = root.get(first).ok_or_else(|| unknown(path, canonical_order(root.keys().cloned().collect())))?;
+    for key in rest {
+        let Value::Table(t) = value else {
+            return Err(unknown(path, Vec::new()));
+        };
+        value = t.get(key).ok_or_else(|| unknown(path, canonical_order(t.keys().cloned().collect())))?;
+    }
+    Ok(value)
+}
+
+/// A TOML value in canonical form: floats in Rust's shortest round-trip
+/// notation (`0.1`, `1e-6`, `10.0`), `nan`/`inf` as TOML spells them.
+pub(crate) fn format_value(v: &Value) -> String {
+    match v {
+        Value::Float(f) => format_float(*f),
+        Value::Integer(i) => i.to_string(),
+        Value::Boolean(b) => b.to_string(),
+        Value::String(s) => format!("\"{}\"", s.replace('\\', "\\\\").replace('"', "\\\"")),
+        Value::Array(a) => format!("[{}]", a.iter().map(format_value).collect::<Vec<_>>().join(", ")),
+        other => other.to_string(),
+    }
+}
+
+fn format_float(f: f64) -> String {
+    if f.is_nan() {
+        "nan".into()
+    } else if f.is_infinite() {
+        if f > 0.0 { "inf".into() } else { "-inf".into() }
+    } else {
+        format!("{f:?}")
+    }
+}
+
+/// The operating system's reason without its ` (os error N)` suffix.
+fn io_reason(e: &std::io::Error) -> String {
+    let s = e.to_string();
+    match s.find(" (os error") {
+        Some(i) => s[..i].to_string(),
+        None => s,
+    }
+}
