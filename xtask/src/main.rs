@@ -1,7 +1,16 @@
 //! `cargo xtask` — the project's own automation (rust-analyzer style: a plain
 //! binary in the workspace, few dependencies, run with `cargo xtask <task>`).
+//!
+//! Each task lives in its own module; tasks that fly missions drive the
+//! release `naps` binary (built on demand), so xtask itself needs no
+//! dependency beyond the standard library.
 
 use std::process::ExitCode;
+
+mod bench;
+mod reproduce;
+mod stress;
+mod util;
 
 const HELP: &str = "\
 cargo xtask — NAPS project automation
@@ -10,22 +19,35 @@ USAGE:
     cargo xtask <TASK> [OPTIONS]
 
 TASKS:
+    reproduce   Regenerate every figure dataset of the thesis (CSV, SVG, manifest).
+    bench       Missions per second per scorer, and the projected full reproduction time.
+    stress      Many random-seed and extreme-config missions; counts every diagnostic.
     help        Print this help.
 
-Tasks are added by the issues that need them (reproduce, bench, stress); each
-prints its own help with `cargo xtask <TASK> --help`.
+Run `cargo xtask <TASK> --help` for a task's options.
 ";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
+    let rest = args.get(1..).unwrap_or(&[]).to_vec();
+    let result = match args.first().map(String::as_str) {
         None | Some("help" | "--help" | "-h") => {
             print!("{HELP}");
-            ExitCode::SUCCESS
+            return ExitCode::SUCCESS;
         }
+        Some("reproduce") => reproduce::main(&rest),
+        Some("bench") => bench::main(&rest),
+        Some("stress") => stress::main(&rest),
         Some(other) => {
             eprintln!("error: unknown task '{other}'\n\n{HELP}");
-            ExitCode::from(2)
+            return ExitCode::from(2);
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", e.message);
+            ExitCode::from(e.code)
         }
     }
 }
