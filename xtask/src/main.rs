@@ -2,8 +2,9 @@
 //! binary in the workspace, few dependencies, run with `cargo xtask <task>`).
 //!
 //! Each task lives in its own module; tasks that fly missions drive the
-//! release `naps` binary (built on demand), so xtask itself needs no
-//! dependency beyond the standard library.
+//! release `naps` binary (built on demand), so xtask itself needs one small
+//! dependency beyond the standard library: `ctrlc`, to outlive a Ctrl-C long
+//! enough to say how to resume.
 
 use std::process::ExitCode;
 

@@ -256,27 +256,57 @@ impl JointInnovation {
         state: &SlamState,
         indices: &[usize; N],
     ) -> Result<(SVector<f64, N>, SMatrix<f64, N, N>), EkfError> {
+        self.check_state(state)?;
+        if let Some(&bad) = indices.iter().find(|&&i| i >= state.dim()) {
+            return Err(EkfError::NoSuchFeature { feature: bad, n_features: state.n_features() });
+        }
+        let k2 = self.nu.len();
+        // W = L⁻¹ M_Iᵀ, column by column (one column per index).
+        let mut w = vec![0.0; k2 * N];
+        for (j, &i) in indices.iter().enumerate() {
+            self.whitened_row(state, i, &mut w[j * k2..(j + 1) * k2]);
+        }
+        Ok(self.posterior_from_rows(state, indices, &w))
+    }
+
+    fn check_state(&self, state: &SlamState) -> Result<(), EkfError> {
         if state.dim() != self.dim {
             return Err(EkfError::BadCovariance {
                 detail: format!("joint innovation computed for dimension {}, state has {}", self.dim, state.dim()),
             });
         }
-        if let Some(&bad) = indices.iter().find(|&&i| i >= state.dim()) {
-            return Err(EkfError::NoSuchFeature { feature: bad, n_features: state.n_features() });
+        Ok(())
+    }
+
+    /// `L⁻¹·(row i of M)ᵀ` into `out` (length `2k`).
+    #[inline]
+    fn whitened_row(&self, state: &SlamState, i: usize, out: &mut [f64]) {
+        if out.is_empty() {
+            return;
         }
+        self.m_row(state, i, out);
+        small::forward_substitute(&self.l, out.len(), out);
+    }
+
+    /// The posterior block of `indices` from their whitened rows `w`
+    /// (`w[j·2k ..]` belongs to `indices[j]`).
+    fn posterior_from_rows<const N: usize>(
+        &self,
+        state: &SlamState,
+        indices: &[usize; N],
+        w: &[f64],
+    ) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
         let mut mean = SVector::<f64, N>::from_fn(|i, _| state.mean[indices[i]]);
-        let mut cov = SMatrix::<f64, N, N>::from_fn(|i, j| state.cov[(indices[i], indices[j])]);
+        let mut cov = SMatrix::<f64, N, N>::zeros();
+        for (j, &c) in indices.iter().enumerate() {
+            let col = state.cov.col_as_slice(c);
+            for (i, &r) in indices.iter().enumerate() {
+                cov[(i, j)] = col[r];
+            }
+        }
         let k2 = self.nu.len();
         if k2 == 0 {
-            return Ok((mean, cov));
-        }
-        // W = L⁻¹ M_Iᵀ, column by column (one column per index).
-        let mut w = vec![0.0; k2 * N];
-        let mut row = vec![0.0; k2];
-        for (j, &i) in indices.iter().enumerate() {
-            self.m_row(state, i, &mut row);
-            small::forward_substitute(&self.l, k2, &mut row);
-            w[j * k2..(j + 1) * k2].copy_from_slice(&row);
+            return (mean, cov);
         }
         for a in 0..N {
             let wa = &w[a * k2..(a + 1) * k2];
@@ -294,15 +324,155 @@ impl JointInnovation {
                 }
             }
         }
+        (mean, cov)
+    }
+
+    /// A view of the posterior that computes the robot's part once, for
+    /// callers that need the posterior marginal of the robot with many
+    /// features (the negative-information term): each
+    /// [`PosteriorView::robot_feature`] then costs `O(k²)` for the feature's
+    /// two rows only, and equals `posterior_marginal(state, &[0, 1, 2, o, o+1])`
+    /// bit for bit.
+    ///
+    /// # Errors
+    /// [`EkfError::BadCovariance`] when `state` is not the state this
+    /// innovation was computed from.
+    pub fn posterior_view<'a>(&'a self, state: &'a SlamState) -> Result<PosteriorView<'a>, EkfError> {
+        self.check_state(state)?;
+        let k2 = self.nu.len();
+        let mut w = vec![0.0; 5 * k2];
+        for i in 0..3 {
+            self.whitened_row(state, i, &mut w[i * k2..(i + 1) * k2]);
+        }
+        let (robot_mean, robot_cov) = self.posterior_from_rows(state, &[0, 1, 2], &w[..3 * k2]);
+        Ok(PosteriorView { ji: self, state, w, prepared: None, robot_mean, robot_cov })
+    }
+}
+
+/// The posterior of one joint innovation, with the robot's part precomputed
+/// (see [`JointInnovation::posterior_view`]).
+#[derive(Debug, Clone)]
+pub struct PosteriorView<'a> {
+    ji: &'a JointInnovation,
+    state: &'a SlamState,
+    /// Whitened rows: robot x, y, θ, then one feature's two rows.
+    w: Vec<f64>,
+    /// The feature whose rows are in `w[3·2k..]`.
+    prepared: Option<usize>,
+    robot_mean: SVector<f64, 3>,
+    robot_cov: Mat3,
+}
+
+impl PosteriorView<'_> {
+    /// The posterior robot pose and its covariance.
+    pub fn robot(&self) -> (Pose2, Mat3) {
+        let m = &self.robot_mean;
+        (Pose2::new(m[0], m[1], m[2]), self.robot_cov)
+    }
+
+    fn prepare(&mut self, f: usize) -> Result<usize, EkfError> {
+        let o = self.state.check_feature(f)?;
+        if self.prepared != Some(f) {
+            let k2 = self.ji.nu.len();
+            let tail = &mut self.w[3 * k2..];
+            self.ji.whitened_row(self.state, o, &mut tail[..k2]);
+            self.ji.whitened_row(self.state, o + 1, &mut tail[k2..2 * k2]);
+            self.prepared = Some(f);
+        }
+        Ok(o)
+    }
+
+    /// The posterior mean of feature `f` alone (`O(k²)`); equal bit for bit
+    /// to the last two entries of [`PosteriorView::robot_feature`]'s mean.
+    ///
+    /// # Errors
+    /// [`EkfError::NoSuchFeature`].
+    pub fn feature_mean(&mut self, f: usize) -> Result<Vec2, EkfError> {
+        let o = self.prepare(f)?;
+        let k2 = self.ji.nu.len();
+        let dot = |row: &[f64]| row.iter().zip(&self.ji.whitened).map(|(x, y)| x * y).sum::<f64>();
+        let (wx, wy) = (&self.w[3 * k2..4 * k2], &self.w[4 * k2..5 * k2]);
+        if k2 == 0 {
+            return Ok(Vec2::new(self.state.mean[o], self.state.mean[o + 1]));
+        }
+        Ok(Vec2::new(self.state.mean[o] + dot(wx), self.state.mean[o + 1] + dot(wy)))
+    }
+
+    /// The posterior joint marginal of robot and feature `f`, as
+    /// [`SlamState::robot_feature_marginal`] gives the prior's; equal bit for
+    /// bit to `posterior_marginal(state, &[0, 1, 2, o, o + 1])`.
+    ///
+    /// # Errors
+    /// [`EkfError::NoSuchFeature`].
+    pub fn robot_feature(&mut self, f: usize) -> Result<(SVector<f64, 5>, SMatrix<f64, 5, 5>), EkfError> {
+        let o = self.prepare(f)?;
+        let k2 = self.ji.nu.len();
+        let mut mean = SVector::<f64, 5>::zeros();
+        let mut cov = SMatrix::<f64, 5, 5>::zeros();
+        for a in 0..3 {
+            mean[a] = self.robot_mean[a];
+            for b in 0..3 {
+                cov[(a, b)] = self.robot_cov[(a, b)];
+            }
+        }
+        let (c0, c1) = (self.state.cov.col_as_slice(o), self.state.cov.col_as_slice(o + 1));
+        for (a, col) in [c0, c1].into_iter().enumerate() {
+            let a = a + 3;
+            for b in 0..3 {
+                cov[(a, b)] = col[b];
+            }
+            cov[(a, 3)] = col[o];
+            cov[(a, 4)] = col[o + 1];
+        }
+        mean[3] = self.state.mean[o];
+        mean[4] = self.state.mean[o + 1];
+        if k2 > 0 {
+            for a in 3..5 {
+                let wa = &self.w[a * k2..(a + 1) * k2];
+                mean[a] += wa.iter().zip(&self.ji.whitened).map(|(x, y)| x * y).sum::<f64>();
+                for b in 0..=a {
+                    let wb = &self.w[b * k2..(b + 1) * k2];
+                    let d: f64 = wa.iter().zip(wb).map(|(x, y)| x * y).sum();
+                    cov[(a, b)] -= d;
+                }
+            }
+        }
+        for a in 3..5 {
+            for b in 0..a {
+                cov[(b, a)] = cov[(a, b)];
+            }
+        }
         Ok((mean, cov))
     }
 }
 
 /// The EKF-SLAM estimate of one hypothesis (see the crate docs).
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct SlamState {
     mean: Vec<f64>,
     cov: Mat<f64>,
+    /// Rows (= columns) the covariance's allocation can hold.
+    capacity: usize,
+}
+
+/// Rows and columns of headroom kept in the covariance's allocation, so that
+/// augmenting a state (two rows and columns per new feature) rarely
+/// reallocates and moves the whole matrix.
+const HEADROOM: usize = 8;
+
+impl Clone for SlamState {
+    /// A copy with room for a few more features (see `HEADROOM`).
+    fn clone(&self) -> Self {
+        let n = self.dim();
+        let mut cov = Mat::<f64>::with_capacity(n + HEADROOM, n + HEADROOM);
+        cov.resize_with(n, n, |_, _| 0.0);
+        for j in 0..n {
+            cov.col_as_slice_mut(j).copy_from_slice(self.cov.col_as_slice(j));
+        }
+        let mut mean = Vec::with_capacity(n + HEADROOM);
+        mean.extend_from_slice(&self.mean);
+        Self { mean, cov, capacity: n + HEADROOM }
+    }
 }
 
 impl SlamState {
@@ -319,7 +489,7 @@ impl SlamState {
                 cov[(i, j)] = 0.5 * (robot_cov[(i, j)] + robot_cov[(j, i)]);
             }
         }
-        Ok(Self { mean: vec![robot.x, robot.y, wrap_angle(robot.theta)], cov })
+        Ok(Self { mean: vec![robot.x, robot.y, wrap_angle(robot.theta)], cov, capacity: 3 })
     }
 
     /// Adds a feature known a priori, `N(m, Σ)`, uncorrelated with everything
@@ -342,6 +512,10 @@ impl SlamState {
     }
 
     fn grow(&mut self, new_dim: usize) {
+        if self.capacity < new_dim {
+            self.capacity = new_dim + HEADROOM;
+            self.cov.reserve(self.capacity, self.capacity);
+        }
         self.cov.resize_with(new_dim, new_dim, |_, _| 0.0);
     }
 
@@ -464,10 +638,13 @@ impl SlamState {
             }
         }
         // Mirror the robot rows into the robot columns.
-        for c in 0..3 {
-            for j in 3..n {
-                let v = self.cov[(c, j)];
-                self.cov[(j, c)] = v;
+        let mut cols =
+            self.cov.col_iter_mut().filter_map(|c| c.try_as_col_major_mut().map(faer::col::ColMut::as_slice_mut));
+        if let (Some(c0), Some(c1), Some(c2)) = (cols.next(), cols.next(), cols.next()) {
+            for (j, col) in cols.enumerate() {
+                c0[j + 3] = col[0];
+                c1[j + 3] = col[1];
+                c2[j + 3] = col[2];
             }
         }
         Ok(())
@@ -479,17 +656,39 @@ impl SlamState {
     /// [`EkfError::NoSuchFeature`]; [`EkfError::Geometry`] when the feature
     /// sits at the robot's position.
     pub fn predict_measurement(&self, i: usize, r: &Mat2) -> Result<PredictedMeasurement, EkfError> {
-        let o = self.check_feature(i)?;
+        self.predict_measurement_with(i, r, &self.robot(), &self.robot_cov())
+    }
+
+    /// The predicted measurements of every feature, in index order (`Err`
+    /// for a feature at the robot's position), sharing the robot's pose and
+    /// covariance: what a hypothesiser gating a scan needs.
+    pub fn predict_all_measurements(&self, r: &Mat2) -> Vec<Result<PredictedMeasurement, EkfError>> {
         let robot = self.robot();
-        let f = Vec2::new(self.mean[o], self.mean[o + 1]);
-        let (hr, hf) = sensor::observe_jacobians(&robot, &f)?;
         let prr = self.robot_cov();
-        let prf = Matrix3x2::from_fn(|a, b| self.cov[(a, o + b)]);
-        let pff = Mat2::from_fn(|a, b| self.cov[(o + a, o + b)]);
+        (0..self.n_features()).map(|i| self.predict_measurement_with(i, r, &robot, &prr)).collect()
+    }
+
+    /// As [`SlamState::predict_measurement`], with the robot's pose and
+    /// covariance given (callers predicting many features compute them once).
+    #[inline]
+    pub fn predict_measurement_with(
+        &self,
+        i: usize,
+        r: &Mat2,
+        robot: &Pose2,
+        prr: &Mat3,
+    ) -> Result<PredictedMeasurement, EkfError> {
+        let o = self.check_feature(i)?;
+        let f = Vec2::new(self.mean[o], self.mean[o + 1]);
+        let (hr, hf) = sensor::observe_jacobians(robot, &f)?;
+        let (c0, c1) = (self.cov.col_as_slice(o), self.cov.col_as_slice(o + 1));
+        // P is symmetric: P[a, o+b] = column o+b at row a.
+        let prf = Matrix3x2::new(c0[0], c1[0], c0[1], c1[1], c0[2], c1[2]);
+        let pff = Mat2::new(c0[o], c1[o], c0[o + 1], c1[o + 1]);
         let hprf = hr * prf * hf.transpose();
         let s = hr * prr * hr.transpose() + hprf + hprf.transpose() + hf * pff * hf.transpose() + r;
         let s = (s + s.transpose()) * 0.5;
-        Ok(PredictedMeasurement { feature: i, z_hat: sensor::observe(&robot, &f), h_robot: hr, h_feature: hf, s })
+        Ok(PredictedMeasurement { feature: i, z_hat: sensor::observe(robot, &f), h_robot: hr, h_feature: hf, s })
     }
 
     /// The joint innovation of a set of pairings (distinct features) with
@@ -622,31 +821,42 @@ impl SlamState {
                 }
             }
         }
-        // K = M S⁻¹: each row of K solves S kᵀ = mᵀ (S symmetric).
+        // K = M S⁻¹, column by column from the small explicit inverse (2k × 2k).
+        let s_inv = small::cholesky_inverse(&ji.l, k2);
         let mut kmat = vec![0.0; n * k2];
-        let mut row = vec![0.0; k2];
-        for i in 0..n {
-            for c in 0..k2 {
-                row[c] = m[c * n + i];
-            }
-            small::cholesky_solve(&ji.l, k2, &mut row);
-            for c in 0..k2 {
-                kmat[c * n + i] = row[c];
+        for c in 0..k2 {
+            let kc = &mut kmat[c * n..(c + 1) * n];
+            for d in 0..k2 {
+                let w = s_inv[d * k2 + c];
+                for (k, x) in kc.iter_mut().zip(&m[d * n..(d + 1) * n]) {
+                    *k += x * w;
+                }
             }
         }
-        // KS (≈ M, but the Joseph form wants the gain actually used).
-        let mut ks = vec![0.0; n * k2];
+        // E = M − K·S: zero for the exact optimal gain; keeping it is what
+        // makes this the Joseph form for the gain actually computed.
+        let mut e = m.clone();
         for c in 0..k2 {
             for d in 0..k2 {
                 let sdc = ji.s[d * k2 + c];
                 if sdc != 0.0 {
-                    for i in 0..n {
-                        ks[c * n + i] += kmat[d * n + i] * sdc;
+                    let (ec, kd) = (&mut e[c * n..(c + 1) * n], &kmat[d * n..(d + 1) * n]);
+                    for (x, k) in ec.iter_mut().zip(kd) {
+                        *x -= k * sdc;
                     }
                 }
             }
         }
-        // New mean.
+        // Everything below is done in place, so check first that it cannot
+        // leave the state half-updated: with finite factors each new entry is
+        // a sum of 2·2k finite products, finite unless it overflows, which the
+        // magnitude bound excludes.
+        let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let (km, mm, em) = (max_abs(&kmat), max_abs(&m), max_abs(&e));
+        let bound = (km * mm + em * km) * (2 * k2) as f64 + max_abs(self.cov.col_as_slice(0));
+        if !(bound.is_finite() && bound < 1e300) {
+            return Err(EkfError::NonFinite { what: "Kalman gain or its products", value: bound });
+        }
         let mut mean = self.mean.clone();
         for c in 0..k2 {
             let nu_c = ji.nu[c];
@@ -656,35 +866,27 @@ impl SlamState {
         }
         mean[2] = wrap_angle(mean[2]);
         check_finite("updated mean", &mean)?;
-        // P ← P − K Mᵀ − M Kᵀ + (KS) Kᵀ, lower triangle then mirror.
-        let mut cov = self.cov.clone();
-        for j in 0..n {
-            let kj: Vec<f64> = (0..k2).map(|c| kmat[c * n + j]).collect();
-            let mj: Vec<f64> = (0..k2).map(|c| m[c * n + j]).collect();
-            let col = cov.col_as_slice_mut(j);
-            for i in j..n {
-                let mut d = 0.0;
-                for c in 0..k2 {
-                    let ki = kmat[c * n + i];
-                    d += -ki * mj[c] - m[c * n + i] * kj[c] + ks[c * n + i] * kj[c];
-                }
-                col[i] += d;
-            }
-        }
-        for j in 0..n {
-            for i in j + 1..n {
-                let v = cov[(i, j)];
-                cov[(j, i)] = v;
-            }
-        }
-        for i in 0..n {
-            let v = cov[(i, i)];
-            if !v.is_finite() {
-                return Err(EkfError::NonFinite { what: "updated covariance", value: v });
-            }
-        }
         self.mean = mean;
-        self.cov = cov;
+        // P ← P − K Mᵀ − M Kᵀ + K S Kᵀ = P − K Mᵀ − E Kᵀ, column by column.
+        // Entry (i, j) subtracts Σ_c (K_ic·M_jc + E_ic·K_jc) for i ≥ j; the
+        // upper part of column j takes, for r < j, the very same products in
+        // the same order as entry (j, r) does, so P stays exactly symmetric
+        // without a strided mirroring pass, and both loops are contiguous.
+        for j in 0..n {
+            let col = self.cov.col_as_slice_mut(j);
+            let (upper, lower) = col.split_at_mut(j);
+            for c in 0..k2 {
+                let (mc, kc, ec) = (&m[c * n..(c + 1) * n], &kmat[c * n..(c + 1) * n], &e[c * n..(c + 1) * n]);
+                let (a, b) = (mc[j], kc[j]);
+                for ((x, k), r) in lower.iter_mut().zip(&kc[j..]).zip(&ec[j..]) {
+                    *x -= k * a + r * b;
+                }
+                let (kj, ej) = (kc[j], ec[j]);
+                for ((x, mr), kr) in upper.iter_mut().zip(&mc[..j]).zip(&kc[..j]) {
+                    *x -= kj * mr + ej * kr;
+                }
+            }
+        }
         Ok(())
     }
 

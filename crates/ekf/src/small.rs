@@ -54,6 +54,29 @@ pub(crate) fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     backward_substitute(l, n, b);
 }
 
+/// The inverse of `L Lᵀ` (row-major `n × n`), column by column.
+pub(crate) fn cholesky_inverse(l: &[f64], n: usize) -> Vec<f64> {
+    let mut inv = vec![0.0; n * n];
+    let mut e = vec![0.0; n];
+    for c in 0..n {
+        e.iter_mut().for_each(|x| *x = 0.0);
+        e[c] = 1.0;
+        cholesky_solve(l, n, &mut e);
+        for r in 0..n {
+            inv[r * n + c] = e[r];
+        }
+    }
+    // Exactly symmetric, as the inverse of a symmetric matrix is.
+    for r in 0..n {
+        for c in r + 1..n {
+            let v = 0.5 * (inv[r * n + c] + inv[c * n + r]);
+            inv[r * n + c] = v;
+            inv[c * n + r] = v;
+        }
+    }
+    inv
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -67,6 +90,16 @@ mod tests {
         let mut b = [0.0, -4.0];
         cholesky_solve(&l, 2, &mut b);
         assert!((b[0] - 1.0).abs() < 1e-14 && (b[1] + 2.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn inverse_of_a_known_matrix() {
+        // [[4, 2], [2, 3]]⁻¹ = [[3, −2], [−2, 4]] / 8.
+        let l = cholesky(&[4.0, 2.0, 2.0, 3.0], 2).unwrap();
+        let inv = cholesky_inverse(&l, 2);
+        for (x, y) in inv.iter().zip([0.375, -0.25, -0.25, 0.5]) {
+            assert!((x - y).abs() < 1e-15, "{inv:?}");
+        }
     }
 
     #[test]

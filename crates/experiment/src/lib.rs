@@ -30,6 +30,7 @@ pub mod render;
 pub mod run;
 pub mod stats;
 pub mod svg;
+pub mod sweep;
 pub mod tree_config;
 
 /// What can go wrong while running experiments.

@@ -527,13 +527,29 @@ impl Canvas {
         y_ticks: &[f64],
         y_decimals: usize,
     ) {
+        self.axes_grid(x_label, y_label, x_ticks, y_ticks, y_decimals, true);
+    }
+
+    /// As [`Canvas::axes_labelled`]; `x_grid` says whether vertical grid
+    /// lines are drawn at the x ticks (not under bars).
+    pub fn axes_grid(
+        &mut self,
+        x_label: &str,
+        y_label: &str,
+        x_ticks: &[(f64, String)],
+        y_ticks: &[f64],
+        y_decimals: usize,
+        x_grid: bool,
+    ) {
         let (left, top, right, bottom) = self.area;
         let grid = Style::stroke("#e6e6e6", 1.0);
         let tick = Style::stroke("#333333", 1.0);
         self.begin_group("axes");
         for (t, label) in x_ticks {
             let (px, _) = self.xf.apply(*t, 0.0);
-            self.line_px((px, top), (px, bottom), &grid);
+            if x_grid {
+                self.line_px((px, top), (px, bottom), &grid);
+            }
             self.line_px((px, bottom), (px, bottom + 5.0), &tick);
             self.text_px((px, bottom + 19.0), label, 12.0, Anchor::Middle, "#333333");
         }
@@ -641,11 +657,13 @@ pub struct Series {
     pub name: String,
     /// Colour; `None` takes the next of the palette.
     pub color: Option<String>,
+    /// Point marker; `None` draws a dot.
+    pub marker: Option<Marker>,
     /// Points `(x, y, error)`; the error bar spans `y ± error` (0 for none).
     pub points: Vec<(f64, f64, f64)>,
 }
 
-/// A line chart with error bars: the figure plots of SPEC §8.
+/// A line (or grouped-bar) chart with error bars: the figure plots of SPEC §8.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineChart {
     /// Title above the plot.
@@ -658,6 +676,13 @@ pub struct LineChart {
     pub x_axis: XAxis,
     /// The y range; `None` fits the data and error bars.
     pub y_range: Option<(f64, f64)>,
+    /// Limits of a fitted y range (e.g. `(0, 100)` for a percentage); `None` for none.
+    pub y_bounds: Option<(f64, f64)>,
+    /// Draw grouped bars instead of lines (categorical x only; the thesis'
+    /// Figure 4-5). Bars rise from the bottom of the y range.
+    pub bars: bool,
+    /// Lines of small print under the x axis label (a caption), wrapped to the width.
+    pub notes: Vec<String>,
     /// The series.
     pub series: Vec<Series>,
 }
@@ -665,11 +690,63 @@ pub struct LineChart {
 /// The default series colours.
 pub const PALETTE: [&str; 6] = ["#1f77b4", "#d62728", "#000000", "#2ca02c", "#9467bd", "#ff7f0e"];
 
+/// Height of one line of a chart's notes, pixels.
+const NOTE_LINE: f64 = 15.0;
+
+/// Splits `text` into lines of at most `width` characters at spaces (a
+/// longer word stands on its own line).
+pub fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > width {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
 impl LineChart {
-    /// Renders the chart as a `width × height` SVG document.
+    /// The fitted data range along y: data ± error bars, widened to nice
+    /// ticks, clipped to [`LineChart::y_bounds`].
+    fn fit_y(&self, all: &[(f64, f64, f64)]) -> (f64, f64) {
+        if let Some(r) = self.y_range {
+            return r;
+        }
+        let finite = |v: &f64| v.is_finite();
+        let lo = all.iter().map(|p| p.1 - p.2.abs()).filter(finite).fold(f64::INFINITY, f64::min);
+        let hi = all.iter().map(|p| p.1 + p.2.abs()).filter(finite).fold(f64::NEG_INFINITY, f64::max);
+        let (mut lo, mut hi) = if lo.is_finite() && hi > lo {
+            let step = nice_step(hi - lo, 6);
+            ((lo / step).floor() * step, (hi / step).ceil() * step)
+        } else if lo.is_finite() {
+            (lo - 1.0, lo + 1.0)
+        } else {
+            (0.0, 1.0)
+        };
+        if let Some((b_lo, b_hi)) = self.y_bounds {
+            lo = lo.max(b_lo);
+            hi = hi.min(b_hi);
+            if hi <= lo {
+                (lo, hi) = (b_lo, b_hi);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Renders the chart as an SVG document `width` pixels wide and
+    /// `height` pixels tall, plus one line per line of notes.
     pub fn render(&self, width: f64, height: f64) -> String {
         let all: Vec<(f64, f64, f64)> = self.series.iter().flat_map(|s| s.points.iter().copied()).collect();
         let finite = |v: &f64| v.is_finite();
+        let categorical = matches!(self.x_axis, XAxis::Categorical(_));
         let (x_lo, x_hi) = match &self.x_axis {
             XAxis::Categorical(labels) => (-0.5, labels.len().max(1) as f64 - 0.5),
             XAxis::Numeric => {
@@ -686,26 +763,18 @@ impl LineChart {
                 }
             }
         };
-        let (y_lo, y_hi) = self.y_range.unwrap_or_else(|| {
-            let lo = all.iter().map(|p| p.1 - p.2.abs()).filter(finite).fold(f64::INFINITY, f64::min);
-            let hi = all.iter().map(|p| p.1 + p.2.abs()).filter(finite).fold(f64::NEG_INFINITY, f64::max);
-            if lo.is_finite() && hi > lo {
-                let step = nice_step(hi - lo, 6);
-                ((lo / step).floor() * step, (hi / step).ceil() * step)
-            } else if lo.is_finite() {
-                (lo - 1.0, lo + 1.0)
-            } else {
-                (0.0, 1.0)
-            }
-        });
-        let margins = Margins { left: 70.0, right: 20.0, top: 50.0, bottom: 60.0 };
-        let mut c = Canvas::new(width, height, margins, (x_lo, x_hi), (y_lo, y_hi));
+        let (y_lo, y_hi) = self.fit_y(&all);
+        let chars_per_line = ((width - 40.0) / 6.0).max(20.0) as usize;
+        let notes: Vec<String> = self.notes.iter().flat_map(|n| wrap(n, chars_per_line)).collect();
+        let extra = if notes.is_empty() { 0.0 } else { 10.0 + NOTE_LINE * notes.len() as f64 };
+        let margins = Margins { left: 70.0, right: 20.0, top: 50.0, bottom: 60.0 + extra };
+        let mut c = Canvas::new(width, height + extra, margins, (x_lo, x_hi), (y_lo, y_hi));
         let ys = nice_step(y_hi - y_lo, 8);
         let y_ticks = ticks(y_lo, y_hi, ys);
         match &self.x_axis {
             XAxis::Categorical(labels) => {
                 let xt: Vec<(f64, String)> = labels.iter().enumerate().map(|(i, l)| (i as f64, l.clone())).collect();
-                c.axes_labelled(&self.x_label, &self.y_label, &xt, &y_ticks, tick_decimals(ys));
+                c.axes_grid(&self.x_label, &self.y_label, &xt, &y_ticks, tick_decimals(ys), !self.bars);
             }
             XAxis::Numeric => {
                 let xs = nice_step(x_hi - x_lo, 8);
@@ -721,38 +790,166 @@ impl LineChart {
         }
         c.title(&self.title);
         let n = self.series.len().max(1) as f64;
-        // Categorical series are spread a little so their error bars do not overlap.
-        let dodge = |i: usize| match self.x_axis {
-            XAxis::Categorical(_) => (i as f64 - (n - 1.0) / 2.0) * 0.06,
-            XAxis::Numeric => 0.0,
+        let bars = self.bars && categorical;
+        // Bars share 70 % of a category; categorical lines are spread a
+        // little so that their error bars do not overlap.
+        let bar_width = 0.7 / n;
+        // Numeric lines are spread by 4 pixels per series, so that error
+        // bars at one x stay apart.
+        let px_per_x = c.scale_x().abs().max(1e-12);
+        let dodge = |i: usize| {
+            let offset = i as f64 - (n - 1.0) / 2.0;
+            if bars {
+                offset * bar_width
+            } else if categorical {
+                offset * 0.06
+            } else {
+                offset * 4.0 / px_per_x
+            }
         };
+        // Pixel samples of everything drawn, for placing the legend.
+        let mut occupied: Vec<(f64, f64)> = Vec::new();
+        let xf = c.transform();
         let mut legend = Vec::new();
         for (i, s) in self.series.iter().enumerate() {
             let color = s.color.clone().unwrap_or_else(|| PALETTE[i % PALETTE.len()].to_string());
             let line = Style::stroke(&color, 2.0);
-            let pts: Vec<(f64, f64)> =
-                s.points.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).map(|p| (p.0 + dodge(i), p.1)).collect();
+            let marker = s.marker.unwrap_or(Marker::Dot);
+            let shown: Vec<(f64, f64, f64)> = s
+                .points
+                .iter()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .map(|p| (p.0 + dodge(i), p.1, if p.2.is_finite() { p.2.abs() } else { 0.0 }))
+                .collect();
             c.begin_group(&format!("series-{i}"));
-            c.polyline(&pts, &line);
-            let cap = 4.0 / c.scale_x();
-            for p in s.points.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
-                let x = p.0 + dodge(i);
-                let e = if p.2.is_finite() { p.2.abs() } else { 0.0 };
-                if e > 0.0 {
-                    let bar = Style::stroke(&color, 1.2);
-                    c.line((x, p.1 - e), (x, p.1 + e), &bar);
-                    c.line((x - cap, p.1 - e), (x + cap, p.1 - e), &bar);
-                    c.line((x - cap, p.1 + e), (x + cap, p.1 + e), &bar);
+            if bars {
+                for &(x, y, _) in &shown {
+                    let (l, t) = xf.apply(x - 0.45 * bar_width, y.max(y_lo));
+                    let (r, b) = xf.apply(x + 0.45 * bar_width, y_lo);
+                    c.raw(&format!(
+                        "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" {}/>",
+                        num(l),
+                        num(t),
+                        num(r - l),
+                        num((b - t).max(0.0)),
+                        Style::stroke("#333333", 1.0).filled(&color, 0.85).attrs()
+                    ));
+                    let (cx, _) = xf.apply(x, y);
+                    let steps = 8;
+                    for k in 0..=steps {
+                        occupied.push((cx, t + (b - t) * k as f64 / steps as f64));
+                    }
                 }
-                c.marker((x, p.1), Marker::Dot, 6.0, &Style::fill(&color));
+            } else {
+                let pts: Vec<(f64, f64)> = shown.iter().map(|p| (p.0, p.1)).collect();
+                c.polyline(&pts, &line);
+                for w in pts.windows(2) {
+                    let (a, b) = (xf.apply(w[0].0, w[0].1), xf.apply(w[1].0, w[1].1));
+                    for k in 0..=8 {
+                        let t = k as f64 / 8.0;
+                        occupied.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+                    }
+                }
+            }
+            let bar_color = if bars { "#000000".to_string() } else { color.clone() };
+            let cap = 4.0 / c.scale_x();
+            for &(x, y, e) in &shown {
+                if e > 0.0 {
+                    // Clipped to the plot area; a clipped end has no cap.
+                    let (lo, hi) = ((y - e).max(y_lo), (y + e).min(y_hi));
+                    if bars {
+                        // A white halo keeps the bar visible on a dark fill.
+                        c.line((x, lo), (x, hi), &Style::stroke("#ffffff", 3.2));
+                    }
+                    let bar = Style::stroke(&bar_color, 1.2);
+                    c.line((x, lo), (x, hi), &bar);
+                    if y - e >= y_lo {
+                        c.line((x - cap, lo), (x + cap, lo), &bar);
+                    }
+                    if y + e <= y_hi {
+                        c.line((x - cap, hi), (x + cap, hi), &bar);
+                    }
+                    occupied.push(xf.apply(x, lo));
+                    occupied.push(xf.apply(x, hi));
+                }
+                if !bars {
+                    c.marker((x, y), marker, 8.0, &marker_style(marker, &color));
+                }
+                occupied.push(xf.apply(x, y));
             }
             c.end_group();
-            legend.push(LegendEntry { label: s.name.clone(), marker: None, style: line });
+            legend.push((s.name.clone(), color, if bars { Marker::Square } else { marker }, !bars));
         }
-        let (_, top, right, _) = c.plot_area();
-        let longest = self.series.iter().map(|s| s.name.chars().count()).max().unwrap_or(0) as f64;
-        c.legend((right - (54.0 + 6.6 * longest), top + 10.0), &legend);
+        self.draw_legend(&mut c, &legend, &occupied);
+        if !notes.is_empty() {
+            let (left, _, _, bottom) = c.plot_area();
+            for (k, line) in notes.iter().enumerate() {
+                let y = bottom + 60.0 + NOTE_LINE * (k as f64 + 0.5);
+                c.text_px((left - 50.0, y), line, 11.0, Anchor::Start, "#444444");
+            }
+        }
         c.finish()
+    }
+
+    /// The legend, in the corner of the plot area that covers the fewest of
+    /// the `occupied` pixels (top right first on ties).
+    fn draw_legend(&self, c: &mut Canvas, entries: &[(String, String, Marker, bool)], occupied: &[(f64, f64)]) {
+        if entries.is_empty() {
+            return;
+        }
+        let (left, top, right, bottom) = c.plot_area();
+        let row = 20.0;
+        let longest = entries.iter().map(|e| e.0.chars().count()).max().unwrap_or(0) as f64;
+        let (w, h) = (50.0 + 6.8 * longest, 10.0 + row * entries.len() as f64);
+        let inset = 8.0;
+        let corners = [
+            (right - inset - w, top + inset),
+            (left + inset, top + inset),
+            (right - inset - w, bottom - inset - h),
+            (left + inset, bottom - inset - h),
+        ];
+        let covered = |(x, y): (f64, f64)| {
+            occupied
+                .iter()
+                .filter(|p| p.0 >= x - 4.0 && p.0 <= x + w + 4.0 && p.1 >= y - 4.0 && p.1 <= y + h + 4.0)
+                .count()
+        };
+        let mut at = corners[0];
+        let mut best = covered(at);
+        for &corner in &corners[1..] {
+            let k = covered(corner);
+            if k < best {
+                (at, best) = (corner, k);
+            }
+        }
+        c.begin_group("legend");
+        c.raw(&format!(
+            "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" stroke=\"#999999\" fill=\"#ffffff\" fill-opacity=\"0.900\" stroke-width=\"1.00\"/>",
+            num(at.0),
+            num(at.1),
+            num(w),
+            num(h)
+        ));
+        for (i, (label, color, marker, line)) in entries.iter().enumerate() {
+            let y = at.1 + 15.0 + row * i as f64;
+            if *line {
+                c.line_px((at.0 + 6.0, y), (at.0 + 34.0, y), &Style::stroke(color, 2.0));
+                c.marker_px((at.0 + 20.0, y), *marker, 8.0, &marker_style(*marker, color));
+            } else {
+                let st = Style::stroke("#333333", 1.0).filled(color, 0.85);
+                c.marker_px((at.0 + 20.0, y), Marker::Square, 10.0, &st);
+            }
+            c.text_px((at.0 + 42.0, y + 4.0), label, 12.0, Anchor::Start, "#000000");
+        }
+        c.end_group();
+    }
+}
+
+/// How a chart marker of `color` is drawn: filled shapes filled, line shapes stroked.
+fn marker_style(marker: Marker, color: &str) -> Style {
+    match marker {
+        Marker::Dot | Marker::Square | Marker::Triangle { .. } => Style::stroke(color, 1.0).filled(color, 1.0),
+        Marker::Ring | Marker::Cross | Marker::CircledCross => Style::stroke(color, 1.5),
     }
 }
 
@@ -817,15 +1014,20 @@ mod tests {
             y_label: "success [%]".into(),
             x_axis: XAxis::Categorical(vec!["standard".into(), "greedy".into(), "direct".into()]),
             y_range: Some((0.0, 100.0)),
+            y_bounds: None,
+            bars: false,
+            notes: Vec::new(),
             series: vec![
                 Series {
                     name: "POS".into(),
                     color: None,
+                    marker: Some(Marker::Triangle { heading: std::f64::consts::FRAC_PI_2 }),
                     points: vec![(0.0, 50.0, 3.0), (1.0, 40.0, 3.0), (2.0, 30.0, 2.0)],
                 },
                 Series {
                     name: "NAPS".into(),
                     color: None,
+                    marker: None,
                     points: vec![(0.0, 60.0, 3.0), (1.0, 45.0, 0.0), (2.0, 35.0, 2.0)],
                 },
             ],
@@ -834,10 +1036,90 @@ mod tests {
         assert!(svg.contains("Figure 4-5"));
         assert!(svg.contains("series-0") && svg.contains("series-1"));
         assert!(svg.contains(">NAPS<") && svg.contains(">greedy<"));
-        // Two series × (3 points − one without error) error bars, each 3 lines, plus axes lines.
-        assert!(svg.matches("stroke-width=\"1.20\"").count() == 5 * 3);
-        let numeric = LineChart { x_axis: XAxis::Numeric, y_range: None, ..chart };
+        // Two series × (3 points − one without error) error bars, each 3 lines.
+        assert_eq!(svg.matches("stroke-width=\"1.20\"").count(), 5 * 3);
+        // Three triangles on the POS line, one in the legend.
+        assert_eq!(svg.matches("<polygon").count(), 4);
+        let numeric = LineChart { x_axis: XAxis::Numeric, y_range: None, ..chart.clone() };
         let svg2 = numeric.render(640.0, 480.0);
         assert!(svg2.contains("<polyline"));
+        assert_eq!(svg2, numeric.render(640.0, 480.0));
+        // Bars: one rectangle per point, no lines; error bars stay.
+        let bars = LineChart { bars: true, ..chart };
+        let svg3 = bars.render(640.0, 480.0);
+        assert!(!svg3.contains("<polyline"));
+        // 6 bars + the legend box, the plot frame and two legend squares.
+        assert_eq!(svg3.matches("<rect").count(), 1 + 6 + 1 + 1 + 2);
+        assert_eq!(svg3.matches("stroke-width=\"1.20\"").count(), 5 * 3);
+    }
+
+    #[test]
+    fn fitted_y_range_respects_bounds_and_notes_add_height() {
+        let chart = LineChart {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            x_axis: XAxis::Numeric,
+            y_range: None,
+            y_bounds: Some((0.0, 100.0)),
+            bars: false,
+            notes: vec!["word ".repeat(60)],
+            series: vec![Series {
+                name: "a".into(),
+                color: Some("#123456".into()),
+                marker: None,
+                points: vec![(0.0, 95.0, 10.0), (1.0, 3.0, 10.0)],
+            }],
+        };
+        assert_eq!(chart.fit_y(&chart.series[0].points), (0.0, 100.0));
+        let svg = chart.render(600.0, 400.0);
+        // 300 characters at ~93 per line: 4 lines of notes, each 15 px.
+        assert_eq!(wrap(&chart.notes[0], 93).len(), 4);
+        assert!(svg.contains("height=\"470\""), "{}", &svg[..200]);
+        assert!(svg.contains("#123456"));
+        // The error bar of 95 ± 10 is clipped at 100 %: nothing of the series
+        // is drawn above the plot area (top margin 50 px), and the clipped
+        // end has no cap; 3 ± 10 is clipped at 0 %: two lines each.
+        let series = &svg[svg.find("<g id=\"series-0\">").unwrap_or(0)..svg.find("<g id=\"legend\">").unwrap_or(0)];
+        for attr in ["y1=\"", "y2=\""] {
+            for part in series.split(attr).skip(1) {
+                let y: f64 = part.split('"').next().and_then(|v| v.parse().ok()).unwrap_or(-1.0);
+                assert!(y >= 50.0 - 1e-9, "{attr}{y}");
+            }
+        }
+        assert_eq!(series.matches("stroke-width=\"1.20\"").count(), 2 + 2);
+    }
+
+    #[test]
+    fn wrap_breaks_at_spaces() {
+        assert_eq!(wrap("aa bb cc", 5), vec!["aa bb", "cc"]);
+        assert_eq!(wrap("  ", 5), Vec::<String>::new());
+        assert_eq!(wrap("abcdefgh ij", 4), vec!["abcdefgh", "ij"]);
+    }
+
+    #[test]
+    fn legend_avoids_the_data() {
+        // Data high on the right: the legend must not go top right.
+        let chart = LineChart {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            x_axis: XAxis::Numeric,
+            y_range: Some((0.0, 100.0)),
+            y_bounds: None,
+            bars: false,
+            notes: Vec::new(),
+            series: vec![Series {
+                name: "series".into(),
+                color: None,
+                marker: None,
+                points: (0..=10).map(|i| (f64::from(i), 10.0 * f64::from(i), 2.0)).collect(),
+            }],
+        };
+        let svg = chart.render(640.0, 480.0);
+        let legend = &svg[svg.find("<g id=\"legend\">").unwrap_or(0)..];
+        let x: f64 =
+            legend.split("x=\"").nth(1).and_then(|s| s.split('"').next()).and_then(|s| s.parse().ok()).unwrap_or(-1.0);
+        assert!(x < 200.0, "legend at x = {x}");
     }
 }

@@ -18,10 +18,6 @@ pub struct Prepared {
     template: TreeConfig,
 }
 
-/// Maximum joint assignments enumerated per hypothesis and step (a safety
-/// cap, counted when hit; never reached in the thesis' scenarios).
-pub const MAX_ASSIGNMENTS: usize = 4096;
-
 impl Prepared {
     /// Validates `config` and builds the shared parts.
     ///
@@ -69,7 +65,7 @@ impl Prepared {
                     naps_scenario::NiState::Prior => NiState::Prior,
                 },
             },
-            max_assignments: MAX_ASSIGNMENTS,
+            max_assignments: config.estimator.max_assignments,
         };
         Ok(Self { config, sector, template })
     }

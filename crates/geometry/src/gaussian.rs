@@ -249,11 +249,11 @@ fn determinant_by_elimination<const D: usize>(m: &SMatrix<f64, D, D>) -> f64 {
     det
 }
 
-/// `ln det` and the inverse of a symmetric positive-definite matrix, by Cholesky.
-fn logdet_and_inverse<const D: usize>(
+/// `ln det` and the Cholesky factor of a symmetric positive-definite matrix.
+fn logdet_and_cholesky<const D: usize>(
     m: &SMatrix<f64, D, D>,
     what: &'static str,
-) -> Result<(f64, SMatrix<f64, D, D>), GeometryError> {
+) -> Result<(f64, nalgebra::Cholesky<f64, nalgebra::Const<D>>), GeometryError> {
     let not_pd = || GeometryError::NotPositiveDefinite {
         what,
         determinant: determinant_by_elimination(m),
@@ -268,7 +268,7 @@ fn logdet_and_inverse<const D: usize>(
     if !logdet.is_finite() {
         return Err(not_pd());
     }
-    Ok((logdet, chol.inverse()))
+    Ok((logdet, chol))
 }
 
 /// The Bhattacharyya coefficient of `N(μ₁, Σ₁)` and `N(μ₂, Σ₂)` given their
@@ -282,11 +282,39 @@ pub fn bhattacharyya_coefficient<const D: usize>(
     cov1: &SMatrix<f64, D, D>,
     cov2: &SMatrix<f64, D, D>,
 ) -> Result<f64, GeometryError> {
-    let (ld1, _) = logdet_and_inverse(cov1, "first covariance of the Bhattacharyya coefficient")?;
-    let (ld2, _) = logdet_and_inverse(cov2, "second covariance of the Bhattacharyya coefficient")?;
+    let ld1 = log_det_spd(cov1, "first covariance of the Bhattacharyya coefficient")?;
+    let ld2 = log_det_spd(cov2, "second covariance of the Bhattacharyya coefficient")?;
+    bhattacharyya_with_log_dets(diff, cov1, ld1, cov2, ld2)
+}
+
+/// `ln det Σ` of a symmetric positive-definite matrix by Cholesky, the
+/// per-Gaussian part of [`bhattacharyya_coefficient`]: a caller comparing one
+/// Gaussian with many computes it once.
+///
+/// # Errors
+/// [`GeometryError::NotPositiveDefinite`] naming `what`.
+pub fn log_det_spd<const D: usize>(m: &SMatrix<f64, D, D>, what: &'static str) -> Result<f64, GeometryError> {
+    Ok(logdet_and_cholesky(m, what)?.0)
+}
+
+/// [`bhattacharyya_coefficient`] with `ln det Σ₁` and `ln det Σ₂` already
+/// computed by [`log_det_spd`]; the result is bit-identical.
+///
+/// # Errors
+/// [`GeometryError::NotPositiveDefinite`] when the average is not positive definite.
+pub fn bhattacharyya_with_log_dets<const D: usize>(
+    diff: &SVector<f64, D>,
+    cov1: &SMatrix<f64, D, D>,
+    ld1: f64,
+    cov2: &SMatrix<f64, D, D>,
+    ld2: f64,
+) -> Result<f64, GeometryError> {
     let avg = (cov1 + cov2) * 0.5;
-    let (ld, inv) = logdet_and_inverse(&avg, "average covariance of the Bhattacharyya coefficient")?;
-    let db = 0.125 * diff.dot(&(inv * diff)) + 0.5 * (ld - 0.5 * (ld1 + ld2));
+    let (ld, chol) = logdet_and_cholesky(&avg, "average covariance of the Bhattacharyya coefficient")?;
+    // ΔᵀΣ̄⁻¹Δ = |L⁻¹Δ|² with Σ̄ = L·Lᵀ.
+    let mut w = *diff;
+    chol.l_dirty().solve_lower_triangular_mut(&mut w);
+    let db = 0.125 * w.norm_squared() + 0.5 * (ld - 0.5 * (ld1 + ld2));
     Ok((-db).exp().min(1.0))
 }
 

@@ -403,6 +403,13 @@ impl Sector {
         false
     }
 
+    /// Euclidean distance from a point in the sensor frame to the closed
+    /// sector (0 inside).
+    #[inline]
+    pub fn distance_to(&self, p: &Vec2) -> f64 {
+        distance_to_sector(p[0], p[1], self.range, self.sin_half, self.cos_half)
+    }
+
     /// `cos α` of the half-angle (stored at construction).
     #[inline]
     pub fn cos_half_angle(&self) -> f64 {
@@ -602,14 +609,31 @@ fn distance_to_sector(x: f64, y: f64, range: f64, sh: f64, ch: f64) -> f64 {
 /// 5×5 covariance `cov` (SPEC §7: the density `p_h(f)` relative to the
 /// sensor, robot uncertainty included).
 pub fn relative_gaussian(mean: &nalgebra::SVector<f64, 5>, cov: &nalgebra::SMatrix<f64, 5, 5>) -> Gaussian2 {
+    // With u = f − p: δρ = Rᵀ·δu + b·δθ, b = ∂ρ/∂θ = (ρ_y, −ρ_x). So
+    // JΣJᵀ = Rᵀ·C_u·R + v·bᵀ + b·vᵀ + P_θθ·b·bᵀ with C_u = P_ff − P_fp − P_pf + P_pp
+    // and v = Rᵀ·Cov(u, θ): the same product as J·Σ·Jᵀ in a third of the flops.
     let pose = Pose2::new(mean[0], mean[1], mean[2]);
     let f = Vec2::new(mean[3], mean[4]);
-    let (jr, jf) = relative_position_jacobians(&pose, &f);
-    let mut j = nalgebra::SMatrix::<f64, 2, 5>::zeros();
-    j.fixed_view_mut::<2, 3>(0, 0).copy_from(&jr);
-    j.fixed_view_mut::<2, 2>(0, 3).copy_from(&jf);
-    let c = j * cov * j.transpose();
-    Gaussian2::new_unchecked(relative_position(&pose, &f), (c + c.transpose()) * 0.5)
+    let rho = relative_position(&pose, &f);
+    let (s, c) = pose.theta.sin_cos();
+    let at = |i: usize, j: usize| 0.5 * (cov[(i, j)] + cov[(j, i)]);
+    // C_u entries.
+    let uxx = at(3, 3) - 2.0 * at(3, 0) + at(0, 0);
+    let uyy = at(4, 4) - 2.0 * at(4, 1) + at(1, 1);
+    let uxy = at(3, 4) - at(3, 1) - at(0, 4) + at(0, 1);
+    // Cov(u, θ).
+    let (wx, wy) = (at(3, 2) - at(0, 2), at(4, 2) - at(1, 2));
+    let ptt = at(2, 2);
+    // Rᵀ C_u R with Rᵀ = [[c, s], [−s, c]].
+    let a11 = c * c * uxx + 2.0 * c * s * uxy + s * s * uyy;
+    let a22 = s * s * uxx - 2.0 * c * s * uxy + c * c * uyy;
+    let a12 = (c * c - s * s) * uxy + c * s * (uyy - uxx);
+    let (vx, vy) = (c * wx + s * wy, -s * wx + c * wy);
+    let (bx, by) = (rho[1], -rho[0]);
+    let sxx = a11 + 2.0 * vx * bx + ptt * bx * bx;
+    let syy = a22 + 2.0 * vy * by + ptt * by * by;
+    let sxy = a12 + vx * by + bx * vy + ptt * bx * by;
+    Gaussian2::new_unchecked(rho, Mat2::new(sxx, sxy, sxy, syy))
 }
 
 #[cfg(test)]

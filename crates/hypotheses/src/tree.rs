@@ -3,9 +3,10 @@
 use crate::TreeError;
 use crate::config::{MatchCount, NiMethod, NiState, TreeConfig};
 use crate::hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms};
-use naps_ekf::{JointInnovation, Pairing, PredictedMeasurement, SlamState, feature_offset};
+use naps_ekf::{JointInnovation, Pairing, PosteriorView, PredictedMeasurement, SlamState};
+use naps_geometry::gaussian::{bhattacharyya_with_log_dets, log_det_spd};
 use naps_geometry::sensor::relative_gaussian;
-use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, RangeBearing, bhattacharyya_coefficient_pose, chi2_quantile};
+use naps_geometry::{Gaussian2, GeometryError, Mat2, Mat3, Pose2, RangeBearing, chi2_quantile, pose_difference};
 use naps_negative_info::grid::{ScanGrid, grid_feature_term, grid_visibility};
 use naps_negative_info::visibility::VisibilityFilter;
 use naps_negative_info::{FootprintProbability, ln_miss};
@@ -111,6 +112,196 @@ struct ChildPlan {
     /// Grid method: the new NI term of each existing feature.
     grid_terms: Vec<f64>,
 }
+
+/// The individual-compatibility gate of one parent, with a cheap exact
+/// test that rules a feature out before its innovation covariance is built.
+///
+/// For a 2×2 SPD `S`, `νᵀS⁻¹ν ≥ ν_r²/S_rr` and `≥ ν_b²/S_bb`. The range
+/// row of `H` is a unit vector on the position difference, so
+/// `S_rr ≤ (σ_p + σ_f)² + σ_r²`; the bearing row is that difference's normal
+/// over `r` minus the heading, so `S_bb ≤ ((σ_p + σ_f)/r + σ_θ)² + σ_b²`
+/// (σ's: root traces of the position blocks, the heading's standard
+/// deviation; standard deviations of correlated terms add at most).
+struct Gate {
+    robot: Pose2,
+    robot_cov: Mat3,
+    sd_pos: f64,
+    sd_theta: f64,
+    var_r: f64,
+    var_b: f64,
+    level: f64,
+}
+
+impl Gate {
+    fn new(state: &SlamState, r: &Mat2, level: f64) -> Self {
+        let robot_cov = state.robot_cov();
+        Gate {
+            robot: state.robot(),
+            sd_pos: (robot_cov[(0, 0)] + robot_cov[(1, 1)]).max(0.0).sqrt(),
+            sd_theta: robot_cov[(2, 2)].max(0.0).sqrt(),
+            robot_cov,
+            var_r: r[(0, 0)].max(0.0),
+            var_b: r[(1, 1)].max(0.0),
+            level,
+        }
+    }
+
+    /// True only when no measurement of the scan can pass feature `f`'s gate.
+    fn certainly_incompatible(&self, state: &SlamState, f: usize, zs: &[RangeBearing]) -> bool {
+        let (Ok(mean), Ok(cov)) = (state.feature(f), state.feature_cov(f)) else { return false };
+        let z_hat = naps_geometry::sensor::observe(&self.robot, &mean);
+        // Near the robot the bearing is ill-defined: leave it to the full gate.
+        if z_hat.range.is_nan() || z_hat.range <= 1e-6 {
+            return false;
+        }
+        let sd = self.sd_pos + (cov[(0, 0)] + cov[(1, 1)]).max(0.0).sqrt();
+        let margin = 1.0 + 1e-9;
+        let window_r = (self.level * (sd * sd + self.var_r)).sqrt() * margin;
+        let sb = sd / z_hat.range + self.sd_theta;
+        let window_b = (self.level * (sb * sb + self.var_b)).sqrt() * margin;
+        zs.iter().all(|z| {
+            (z.range - z_hat.range).abs() > window_r
+                || naps_geometry::wrap_angle(z.bearing - z_hat.bearing).abs() > window_b
+        })
+    }
+}
+
+/// What the NI term of one child needs.
+struct NiChild<'a, 'v> {
+    parent: &'a Hypothesis,
+    view: Option<&'v mut PosteriorView<'a>>,
+    assignment: &'a [Option<usize>],
+    robot: &'a Pose2,
+    /// The robot the NI term is evaluated for (posterior or prior).
+    frame: ChildFrame,
+}
+
+/// A parent's features, reduced to what bounds each child's NI gate: if
+/// the disc that holds a child's posterior `k`-ellipse of a feature's
+/// relative position misses the footprint, the feature contributes nothing
+/// to that child and its posterior need not be computed.
+///
+/// The relative position is `ρ = Rᵀ(θ)·u` with `u = f − p`. For a child
+/// whose joint innovation has Mahalanobis distance `s`, any linear
+/// combination `eᵀx` of the state moves by at most `s·√(eᵀPe)` (the shift's
+/// Mahalanobis length in the prior metric is at most `s`), so `u` moves by
+/// at most `s·√tr C_u`, `C_u = P_ff − P_fp − P_pf + P_pp` its prior
+/// covariance. With the child's posterior heading θ⁺ known exactly,
+/// `ρ⁺` lies within `s·√tr C_u` of `ρ̃ = Rᵀ(θ⁺)·u_prior`. The posterior
+/// relative covariance is `Cov(Rᵀδu + b·δθ)`, `|b| = |ρ⁺|`, whose standard
+/// deviation along any direction is at most `√λ_max(C_u) + |ρ⁺|·σ_θ⁺`
+/// (posterior blocks are below the prior's); so the `k`-ellipse lies within
+/// `√k·(√λ_max(C_u) + |ρ⁺|·σ_θ⁺)` of `ρ⁺`. `C_u` is small for a feature
+/// correlated with the robot (recently seen), which keeps the disc tight.
+struct ParentBounds {
+    sqrt_k: f64,
+    features: Vec<FeatureBound>,
+}
+
+struct FeatureBound {
+    /// `u = f − p` at the prior means.
+    u: naps_geometry::Vec2,
+    /// `√tr C_u`.
+    sd_trace: f64,
+    /// `√λ_max(C_u)`.
+    sd_max: f64,
+}
+
+/// A child's robot heading, for [`ParentBounds`].
+struct ChildFrame {
+    sin: f64,
+    cos: f64,
+    sd_theta: f64,
+    /// `√d²` of the joint innovation (0 without matches, or on the prior).
+    shift: f64,
+}
+
+impl ChildFrame {
+    fn new(pose: &Pose2, cov: &Mat3, shift: f64) -> Self {
+        let (sin, cos) = pose.theta.sin_cos();
+        ChildFrame { sin, cos, sd_theta: cov[(2, 2)].max(0.0).sqrt(), shift }
+    }
+}
+
+impl ParentBounds {
+    fn new(parent: &Hypothesis, k: f64) -> Self {
+        let state = &parent.state;
+        let robot = state.robot();
+        let pc = state.robot_cov();
+        let features = (0..state.n_features())
+            .map(|f| {
+                let (Ok(mean), Ok(cov), Ok(cross)) =
+                    (state.feature(f), state.feature_cov(f), state.robot_feature_cov(f))
+                else {
+                    return FeatureBound {
+                        u: naps_geometry::Vec2::zeros(),
+                        sd_trace: f64::INFINITY,
+                        sd_max: f64::INFINITY,
+                    };
+                };
+                // C_u = P_ff − P_fp − P_pf + P_pp; cross = P_{r,f} (3×2), so P_pf = cross[0..2, ..].
+                let cxx = cov[(0, 0)] - 2.0 * cross[(0, 0)] + pc[(0, 0)];
+                let cyy = cov[(1, 1)] - 2.0 * cross[(1, 1)] + pc[(1, 1)];
+                let cxy = cov[(0, 1)] - cross[(0, 1)] - cross[(1, 0)] + pc[(0, 1)];
+                let half = 0.5 * (cxx + cyy);
+                let lambda = half + (0.25 * (cxx - cyy) * (cxx - cyy) + cxy * cxy).sqrt();
+                FeatureBound {
+                    u: mean - robot.position(),
+                    sd_trace: (cxx + cyy).max(0.0).sqrt(),
+                    sd_max: lambda.max(0.0).sqrt(),
+                }
+            })
+            .collect();
+        ParentBounds { sqrt_k: k.sqrt(), features }
+    }
+
+    #[inline]
+    fn certainly_out_of_view(&self, f: usize, child: &ChildFrame, sector: &naps_geometry::Sector) -> bool {
+        let Some(b) = self.features.get(f) else { return false };
+        let (ux, uy) = (b.u[0], b.u[1]);
+        let rho = naps_geometry::Vec2::new(child.cos * ux + child.sin * uy, -child.sin * ux + child.cos * uy);
+        let moved = child.shift * b.sd_trace;
+        let reach = self.sqrt_k * (b.sd_max + (rho.norm() + moved) * child.sd_theta);
+        sector.distance_to(&rho) > (moved + reach) * (1.0 + 1e-9) + 1e-9
+    }
+
+    /// As [`ParentBounds::certainly_out_of_view`], knowing the child's exact
+    /// relative mean `rho`.
+    #[inline]
+    fn certainly_out_of_view_at(
+        &self,
+        f: usize,
+        rho: &naps_geometry::Vec2,
+        child: &ChildFrame,
+        sector: &naps_geometry::Sector,
+    ) -> bool {
+        let Some(b) = self.features.get(f) else { return false };
+        let reach = self.sqrt_k * (b.sd_max + rho.norm() * child.sd_theta);
+        sector.distance_to(rho) > reach * (1.0 + 1e-9) + 1e-9
+    }
+}
+
+/// True when the Bhattacharyya coefficient of two pose Gaussians with mean
+/// difference `diff` is certainly at most `exp(−far/8)`: the Mahalanobis
+/// term `ΔᵀΣ̄⁻¹Δ` of `D_B` is at least that of any marginal, so at least the
+/// position part's `Δ_pᵀΣ̄_pp⁻¹Δ_p` and the heading's `Δ_θ²/Σ̄_θθ` (cheap,
+/// closed-form 2×2 and 1×1 inverses).
+#[inline]
+fn bhattacharyya_surely_below(diff: &naps_geometry::Vec3, c1: &Mat3, c2: &Mat3, far: f64) -> bool {
+    let a = 0.5 * (c1[(0, 0)] + c2[(0, 0)]);
+    let b = 0.25 * (c1[(0, 1)] + c2[(0, 1)] + c1[(1, 0)] + c2[(1, 0)]);
+    let c = 0.5 * (c1[(1, 1)] + c2[(1, 1)]);
+    let t = 0.5 * (c1[(2, 2)] + c2[(2, 2)]);
+    let det = a * c - b * b;
+    let (dx, dy, dt) = (diff[0], diff[1], diff[2]);
+    let q_pos = if det > 0.0 { (c * dx * dx - 2.0 * b * dx * dy + a * dy * dy) / det } else { 0.0 };
+    let q_theta = if t > 0.0 { dt * dt / t } else { 0.0 };
+    // A relative margin for the rounding of the 2×2 inverse.
+    q_pos.max(q_theta) * (1.0 - 1e-9) > far
+}
+
+const BC_FIRST: &str = "robot covariance of a candidate (Bhattacharyya test)";
+const BC_SECOND: &str = "robot covariance of a survivor (Bhattacharyya test)";
 
 /// The multi-hypothesis tree (see the crate docs).
 #[derive(Debug, Clone)]
@@ -306,8 +497,12 @@ impl HypothesisTree {
         // Hypothesiser: individually compatible features of each measurement.
         let mut candidates: Vec<Vec<(usize, PredictedMeasurement)>> = vec![Vec::new(); m];
         if m > 0 {
+            let gate = Gate::new(&parent.state, &r, self.ic_gate);
             for f in 0..parent.state.n_features() {
-                let pm = match parent.state.predict_measurement(f, &r) {
+                if gate.certainly_incompatible(&parent.state, f, &scan.measurements) {
+                    continue;
+                }
+                let pm = match parent.state.predict_measurement_with(f, &r, &gate.robot, &gate.robot_cov) {
                     Ok(pm) => pm,
                     Err(_) => {
                         diag.gate_failures += 1;
@@ -331,6 +526,7 @@ impl HypothesisTree {
         if capped {
             diag.assignment_cap_hits += 1;
         }
+        let bounds = self.parent_bounds(parent);
         for assignment in assignments {
             let mut pairings = Vec::new();
             let mut predicted = Vec::new();
@@ -361,12 +557,25 @@ impl HypothesisTree {
                     }
                 }
             };
-            match self.plan_child(pi, parent, assignment, ji) {
+            match self.plan_child(pi, parent, assignment, ji, bounds.as_ref()) {
                 Some(plan) => plans.push(plan),
                 None => diag.non_finite_scores += 1,
             }
         }
         Ok(())
+    }
+
+    /// The prefilter data of a parent for the per-scan NI methods (`None`
+    /// when they are not used).
+    fn parent_bounds(&self, parent: &Hypothesis) -> Option<ParentBounds> {
+        let ni = &self.config.negative_info;
+        let k = match &ni.method {
+            _ if !self.config.scorer.uses_negative_information() => return None,
+            NiMethod::MonteCarlo(mc) => mc.gate(),
+            NiMethod::Exact(_) => EXACT_FAR_LEVEL,
+            NiMethod::Grid(_) => return None,
+        };
+        Some(ParentBounds::new(parent, k))
     }
 
     /// Scores one joint assignment without building the child.
@@ -376,6 +585,7 @@ impl HypothesisTree {
         parent: &Hypothesis,
         assignment: Box<[Option<usize>]>,
         ji: Option<JointInnovation>,
+        bounds: Option<&ParentBounds>,
     ) -> Option<ChildPlan> {
         let cfg = &self.config;
         let d = ji.as_ref().map_or(0.0, |j| 0.5 * j.mahalanobis_sq());
@@ -387,20 +597,32 @@ impl HypothesisTree {
                 MatchCount::All => true,
             })
             .count() as u32;
-        let (robot, robot_cov) = match &ji {
-            Some(j) => {
-                let (mean, cov) = j.posterior_marginal(&parent.state, &[0, 1, 2]).ok()?;
-                (Pose2::new(mean[0], mean[1], naps_geometry::wrap_angle(mean[2])), cov)
+        let mut view = match &ji {
+            Some(j) => Some(j.posterior_view(&parent.state).ok()?),
+            None => None,
+        };
+        let (robot, robot_cov) = match &view {
+            Some(v) => {
+                let (pose, cov) = v.robot();
+                (Pose2::new(pose.x, pose.y, naps_geometry::wrap_angle(pose.theta)), cov)
             }
             None => (parent.state.robot(), parent.state.robot_cov()),
         };
         let mut unseen_in_view = Vec::new();
         let mut grid_terms = Vec::new();
         let negative = if cfg.scorer.uses_negative_information() {
-            self.negative_information(parent, &assignment, ji.as_ref(), &robot, &mut unseen_in_view, &mut grid_terms)?
+            let frame = match (cfg.negative_info.evaluate_on, &ji) {
+                (NiState::Posterior, Some(j)) => {
+                    ChildFrame::new(&robot, &robot_cov, j.mahalanobis_sq().max(0.0).sqrt())
+                }
+                _ => ChildFrame::new(&parent.state.robot(), &parent.state.robot_cov(), 0.0),
+            };
+            let mut ctx = NiChild { parent, view: view.as_mut(), assignment: &assignment, robot: &robot, frame };
+            self.negative_information(&mut ctx, bounds, &mut unseen_in_view, &mut grid_terms)?
         } else {
             0.0
         };
+        drop(view);
         let terms = ScoreTerms { mahalanobis: d, matches, negative };
         let total = parent.total.plus(&terms);
         let rank = cfg.scorer.rank(&total, &terms, cfg.match_weight);
@@ -413,40 +635,38 @@ impl HypothesisTree {
     /// The marginal of robot and feature `f` under the child (posterior) or the parent (prior).
     fn marginal(
         &self,
-        parent: &Hypothesis,
-        ji: Option<&JointInnovation>,
+        ctx: &mut NiChild<'_, '_>,
         f: usize,
     ) -> Option<(nalgebra::SVector<f64, 5>, nalgebra::SMatrix<f64, 5, 5>)> {
-        let o = feature_offset(f);
-        match (self.config.negative_info.evaluate_on, ji) {
-            (NiState::Posterior, Some(j)) => j.posterior_marginal(&parent.state, &[0, 1, 2, o, o + 1]).ok(),
-            _ => parent.state.robot_feature_marginal(f).ok(),
+        match (self.config.negative_info.evaluate_on, ctx.view.as_deref_mut()) {
+            (NiState::Posterior, Some(v)) => v.robot_feature(f).ok(),
+            _ => ctx.parent.state.robot_feature_marginal(f).ok(),
         }
     }
 
     /// `C_neg,t` of a child [SPEC §7].
     fn negative_information(
         &self,
-        parent: &Hypothesis,
-        assignment: &[Option<usize>],
-        ji: Option<&JointInnovation>,
-        robot: &Pose2,
+        ctx: &mut NiChild<'_, '_>,
+        bounds: Option<&ParentBounds>,
         unseen_in_view: &mut Vec<usize>,
         grid_terms: &mut Vec<f64>,
     ) -> Option<f64> {
         let ni = &self.config.negative_info;
         let sector = &self.config.sector;
+        let parent = ctx.parent;
+        let assignment = ctx.assignment;
         let matched = |f: usize| assignment.contains(&Some(f));
         let mut c_neg = 0.0;
         match &ni.method {
             NiMethod::Grid(g) => {
                 let grid = parent.grid.as_deref()?;
                 let pose = match ni.evaluate_on {
-                    NiState::Posterior => *robot,
+                    NiState::Posterior => *ctx.robot,
                     NiState::Prior => parent.state.robot(),
                 };
                 for (f, info) in parent.features.iter().enumerate() {
-                    let (mean, cov) = self.marginal(parent, ji, f)?;
+                    let (mean, cov) = self.marginal(ctx, f)?;
                     let feature = Gaussian2::new_unchecked(
                         naps_geometry::Vec2::new(mean[3], mean[4]),
                         Mat2::new(cov[(3, 3)], cov[(3, 4)], cov[(4, 3)], cov[(4, 4)]),
@@ -464,7 +684,19 @@ impl HypothesisTree {
                     if matched(f) {
                         continue;
                     }
-                    let (mean, cov) = self.marginal(parent, ji, f)?;
+                    if let Some(b) = bounds {
+                        if b.certainly_out_of_view(f, &ctx.frame, sector) {
+                            continue;
+                        }
+                        // With the exact posterior mean, only the spread is bounded.
+                        if let (NiState::Posterior, Some(v)) = (ni.evaluate_on, ctx.view.as_deref_mut()) {
+                            let rho = ctx.robot.to_local(&v.feature_mean(f).ok()?);
+                            if b.certainly_out_of_view_at(f, &rho, &ctx.frame, sector) {
+                                continue;
+                            }
+                        }
+                    }
+                    let (mean, cov) = self.marginal(ctx, f)?;
                     let rel = relative_gaussian(&mean, &cov);
                     let p = match method {
                         NiMethod::MonteCarlo(mc) => mc.probability(&rel, sector),
@@ -494,16 +726,35 @@ impl HypothesisTree {
         let before = plans.len();
         plans.retain(|p| p.rank >= self.config.min_score);
         diag.min_score_prunes += (before - plans.len()) as u64;
-        // Stable: ties keep the generation order (parent rank, then assignment order).
-        plans.sort_by(|a, b| b.rank.total_cmp(&a.rank));
+        // Stable: ties keep the generation order (parent rank, then assignment
+        // order). Sort the ranks, not the (large) plans.
+        let mut order: Vec<(f64, usize)> = plans.iter().enumerate().map(|(i, p)| (p.rank, i)).collect();
+        order.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let n_plans = plans.len();
+        let mut slots: Vec<Option<ChildPlan>> = plans.into_iter().map(Some).collect();
+        let plans = order.into_iter().filter_map(|(_, i)| slots[i].take());
         let cap = self.config.max_hypotheses;
-        let mut kept: Vec<ChildPlan> = Vec::with_capacity(cap.min(plans.len()));
-        let mut iter = plans.into_iter();
+        let threshold = self.config.bhattacharyya_threshold;
+        // BC ≤ exp(−⅛·ΔᵀΣ̄⁻¹Δ) (the determinant term of D_B is ≥ 0), so a
+        // pair whose Mahalanobis term exceeds 8·ln(1/χ_B) cannot be similar.
+        let far = 8.0 * (1.0 / threshold).ln() * (1.0 + 1e-9);
+        let mut kept: Vec<(ChildPlan, Result<f64, GeometryError>)> = Vec::with_capacity(cap.min(n_plans));
+        let mut iter = plans;
         for plan in iter.by_ref() {
             let mut similar = false;
-            for k in &kept {
-                match bhattacharyya_coefficient_pose(&plan.robot, &plan.robot_cov, &k.robot, &k.robot_cov) {
-                    Ok(bc) if bc > self.config.bhattacharyya_threshold => {
+            let mut own_log_det = None;
+            for (k, k_log_det) in &kept {
+                let diff = pose_difference(&plan.robot, &k.robot);
+                if bhattacharyya_surely_below(&diff, &plan.robot_cov, &k.robot_cov, far) {
+                    continue;
+                }
+                let ld = own_log_det.get_or_insert_with(|| log_det_spd(&plan.robot_cov, BC_FIRST));
+                let bc = match (&*ld, k_log_det) {
+                    (Ok(a), Ok(b)) => bhattacharyya_with_log_dets(&diff, &plan.robot_cov, *a, &k.robot_cov, *b),
+                    (Err(e), _) | (_, Err(e)) => Err(e.clone()),
+                };
+                match bc {
+                    Ok(bc) if bc > threshold => {
                         similar = true;
                         break;
                     }
@@ -515,13 +766,14 @@ impl HypothesisTree {
                 diag.bhattacharyya_prunes += 1;
                 continue;
             }
-            kept.push(plan);
+            let ld = own_log_det.unwrap_or_else(|| log_det_spd(&plan.robot_cov, BC_SECOND));
+            kept.push((plan, ld));
             if kept.len() == cap {
                 break;
             }
         }
         diag.cap_prunes += iter.count() as u64;
-        kept
+        kept.into_iter().map(|(p, _)| p).collect()
     }
 
     /// Builds a surviving child from (a copy of) its parent.

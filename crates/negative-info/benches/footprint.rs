@@ -1,8 +1,22 @@
 //! Timing of the footprint probability and the grid heuristic on a
 //! baseline-like case: sector R = 20 m, α = π/8; feature Gaussian (sensor
 //! frame) at (12, 2) with covariance [[1.2, 0.3], [0.3, 0.8]].
+//!
+//! Run: `cargo bench -p naps-negative-info --bench footprint -- --warm-up-time 1 --measurement-time 2`.
+//! Timed with the thread's CPU time (`benches/support` of naps-experiment);
+//! `NAPS_BENCH_CLOCK=wall` for wall time.
 
-use criterion::{Criterion, criterion_group, criterion_main};
+#[path = "../../experiment/benches/support/cpu_clock.rs"]
+mod cpu_clock;
+#[macro_use]
+#[path = "../../experiment/benches/support/criterion_cpu.rs"]
+mod criterion_cpu;
+
+/// The allocator of the `naps` binary, so that the timings measure what it runs.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+use criterion::{Criterion, measurement::Measurement};
 use naps_geometry::{Gaussian2, Mat2, Pose2, Sector, Vec2};
 use naps_negative_info::{Exact, FootprintProbability, MonteCarlo, ScanGrid};
 use std::f64::consts::PI;
@@ -21,7 +35,7 @@ fn cases() -> (Sector, Gaussian2, Gaussian2, Gaussian2, Gaussian2) {
     (sector, inside, far, behind, edge)
 }
 
-fn footprint(c: &mut Criterion) {
+fn footprint<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let (sector, inside, far, behind, edge) = cases();
     for tol in [1e-6, 1e-9] {
         let exact = Exact::new(tol).expect("tolerance");
@@ -59,7 +73,7 @@ fn footprint(c: &mut Criterion) {
     });
 }
 
-fn grid(c: &mut Criterion) {
+fn grid<M: Measurement + 'static>(c: &mut Criterion<M>) {
     let (sector, _, _, _, _) = cases();
     let mut grid = ScanGrid::new(Vec2::new(-30.0, -30.0), Vec2::new(70.0, 70.0), 1.0).expect("grid");
     let pose = Pose2::new(10.0, 0.0, 1.2);
@@ -84,5 +98,38 @@ fn grid(c: &mut Criterion) {
     c.bench_function("grid clone (100 × 100 cells)", |b| b.iter(|| black_box(&grid).clone()));
 }
 
-criterion_group!(benches, footprint, grid);
-criterion_main!(benches);
+/// `P_f` (or its grid counterpart) of one feature by each NI method at the
+/// baseline settings (`exact_tolerance` 1e-6, `mc_points` 128 with seed
+/// 20110509, grid cell 1 m with `n_d` = 1 and 10 prior scans), on the
+/// `inside` case — what `C_neg` costs per feature and hypothesis — plus the
+/// `ln(1 − v̂·P_f)` that turns a per-scan `P_f` into a score term.
+fn per_method<M: Measurement + 'static>(c: &mut Criterion<M>) {
+    use naps_negative_info::grid::{grid_feature_term, grid_visibility};
+    use naps_negative_info::visibility::ln_miss;
+    let (sector, inside, _, _, _) = cases();
+    let mut g = c.benchmark_group("pf_per_method");
+    let exact = Exact::new(1e-6).expect("tolerance");
+    g.bench_function("exact", |b| b.iter(|| exact.probability(black_box(&inside), black_box(&sector))));
+    let mc = MonteCarlo::new(128, 20110509, 0.95).expect("point set");
+    g.bench_function("monte_carlo", |b| b.iter(|| mc.probability(black_box(&inside), black_box(&sector))));
+    let mut grid = ScanGrid::new(Vec2::new(-30.0, -30.0), Vec2::new(70.0, 70.0), 1.0).expect("grid");
+    let pose = Pose2::new(10.0, 0.0, 1.2);
+    for k in 0..5 {
+        grid.record_scan(&Pose2::new(10.0, -2.0 * f64::from(k), 1.2), &sector);
+    }
+    let world = Gaussian2::new_unchecked(pose.to_global(&inside.mean), inside.cov);
+    let next = Pose2::new(10.0, 2.0, 1.2);
+    let k95 = 5.991464547107979;
+    g.bench_function("grid (weighted count with scan + term)", |b| {
+        b.iter(|| {
+            let s_hat = grid.weighted_scan_count_with_scan(black_box(&world), k95, &next, &sector);
+            let v = grid_visibility(0, s_hat, 0.9, 10.0);
+            grid_feature_term(s_hat, 0, v, 1, 1e-9)
+        })
+    });
+    let p = mc.probability(&inside, &sector);
+    g.bench_function("ln_miss", |b| b.iter(|| ln_miss(black_box(0.9), black_box(p), 1e-9)));
+    g.finish();
+}
+
+naps_bench_main!(footprint, grid, per_method);

@@ -78,6 +78,8 @@ pub struct MonteCarlo {
     zx: Vec<f64>,
     /// Second coordinates.
     zy: Vec<f64>,
+    /// `max_i |z_i|`: every mapped point lies within `√λ_max·radius` of the mean.
+    radius: f64,
     seed: u64,
     ellipse_probability: f64,
     gate: f64,
@@ -116,7 +118,8 @@ impl MonteCarlo {
             zx.push(x);
             zy.push(y);
         }
-        Ok(Self { zx, zy, seed, ellipse_probability, gate })
+        let radius = zx.iter().zip(&zy).map(|(x, y)| x.hypot(*y)).fold(0.0f64, f64::max);
+        Ok(Self { zx, zy, radius, seed, ellipse_probability, gate })
     }
 
     /// The gate `k = χ²₂(ellipse_probability)` (5.991 for 0.95).
@@ -228,6 +231,30 @@ impl MonteCarlo {
     }
 }
 
+impl MonteCarlo {
+    /// True only when every point of the set, mapped by `g`, lies inside the
+    /// sector — then the count is `n` and the probability exactly 1 — decided
+    /// without visiting the points: the mapped points lie within
+    /// `√λ_max·max|z_i|` of the mean, so it suffices that this disc is inside
+    /// the (convex, for α ≤ π/2) sector, i.e. that the mean's distance to the
+    /// arc and to both edge lines exceeds that radius.
+    #[inline]
+    fn all_points_inside(&self, g: &Gaussian2, sector: &Sector) -> bool {
+        let (sh, ch) = (sector.sin_half_angle(), sector.cos_half_angle());
+        if ch < 0.0 {
+            return false;
+        }
+        let (mx, my) = (g.mean[0], g.mean[1]);
+        let (sxx, sxy, syy) = cov_entries(g);
+        let lambda = 0.5 * (sxx + syy) + (0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy).sqrt();
+        let reach = lambda.max(0.0).sqrt() * self.radius;
+        let to_arc = sector.range() - mx.hypot(my);
+        let to_edges = (mx * sh - my * ch).min(mx * sh + my * ch);
+        let margin = 1e-9 * (1.0 + sector.range());
+        to_arc.min(to_edges) > reach * (1.0 + 1e-9) + margin
+    }
+}
+
 impl FootprintProbability for MonteCarlo {
     /// 0 when the gate fails, else [`MonteCarlo::count_in_sector`]` / n`.
     #[inline]
@@ -236,6 +263,9 @@ impl FootprintProbability for MonteCarlo {
             return 0.0;
         }
         let n = self.zx.len().max(1);
+        if self.all_points_inside(g, sector) {
+            return 1.0;
+        }
         (self.count_in_sector(g, sector) as f64 / n as f64).clamp(0.0, 1.0)
     }
 }

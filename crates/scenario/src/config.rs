@@ -3,6 +3,7 @@
 //! overriding by key path and fingerprinting.
 
 use crate::error::{ConfigError, Location};
+use crate::text::printable_line;
 use naps_geometry::{Mat2, Mat3, Sector};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -50,6 +51,12 @@ pub struct WorldConfig {
     pub visibility: f64,
     /// Mean number of clutter detections per scan (extension; 0 in the thesis).
     pub clutter_rate: f64,
+    /// A fixed target: the index `k = i·cols + j` of an a-priori feature,
+    /// `k < rows·cols`. `None` (the key absent, the baseline): the target is
+    /// drawn uniformly per mission. The [`crate::Purpose::Target`] stream is
+    /// drawn either way, so fixing the target shifts no other draw.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<usize>,
 }
 
 /// The vehicle (SPEC §3).
@@ -98,6 +105,9 @@ pub struct EstimatorConfig {
     pub min_score: f64,
     /// Whether `N_f` also counts matches to features the hypothesis created.
     pub count_created_matches: bool,
+    /// Most joint assignments enumerated per hypothesis and scan; the rest of
+    /// that hypothesis' children are not built (a counted diagnostic).
+    pub max_assignments: usize,
 }
 
 /// How `P_f` and the negative-information term are computed (SPEC §7).
@@ -251,9 +261,9 @@ impl SensorConfig {
     pub fn sector(&self) -> Result<Sector, ConfigError> {
         Sector::new(self.range, self.half_angle()).map_err(|_| {
             if !(self.range > 0.0 && self.range.is_finite()) {
-                invalid("sensor.range", self.range, "must be > 0")
+                invalid("sensor.range", Num(self.range), "must be > 0")
             } else {
-                invalid("sensor.half_angle_deg", self.half_angle_deg, "must be within (0, 180)")
+                invalid("sensor.half_angle_deg", Num(self.half_angle_deg), "must be within (0, 180)")
             }
         })
     }
@@ -279,6 +289,22 @@ impl WorldConfig {
     /// The number of features, `rows · cols` (saturating).
     pub fn n_features(&self) -> usize {
         self.rows.saturating_mul(self.cols)
+    }
+}
+
+/// A float as a message shows it: Rust's `Display` (`-3`, `0.25`, `NaN`,
+/// `inf`), but in exponent form (`1e300`, `1e-14`) when that would be long.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v.is_finite() && v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
     }
 }
 
@@ -316,6 +342,45 @@ pub const TABLES: [(&str, &str); 6] = [
     ("negative_info", "The negative-information term C_neg (SPEC §7, thesis §3.2–3.3)."),
     ("mission", "The plan and the end of a mission (SPEC §3, thesis §4.1.1)."),
 ];
+
+/// A key that may be absent (TOML has no null): its table, name, comment,
+/// and the example value `to_toml_string` shows in a commented-out line when
+/// the key is absent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OptionalKey {
+    /// The table, e.g. `world`.
+    pub table: &'static str,
+    /// The key within the table, e.g. `target`.
+    pub key: &'static str,
+    /// The documentation comment, as for [`ConfigKey::comment`].
+    pub comment: &'static str,
+    /// The value shown in the commented-out line, e.g. `5`.
+    pub example: &'static str,
+}
+
+impl OptionalKey {
+    /// The dotted path `table.key`.
+    pub fn path(&self) -> String {
+        format!("{}.{}", self.table, self.key)
+    }
+}
+
+/// The keys that may be absent from a configuration, with what their absence means.
+pub const OPTIONAL_KEYS: [OptionalKey; 1] = [OptionalKey {
+    table: "world",
+    key: "target",
+    comment: "index k = i·cols + j (row i, column j) of a fixed target feature, 0 <= k < rows·cols; \
+              absent (the baseline): drawn uniformly per mission [SPEC §2; extension: a fixed target for diagnosis]",
+    example: "5",
+}];
+
+/// The optional key at `path` (`table.key`), if it is one.
+fn optional_key(path: &[String]) -> Option<&'static OptionalKey> {
+    match path {
+        [table, key] => OPTIONAL_KEYS.iter().find(|o| o.table == table && o.key == key),
+        _ => None,
+    }
+}
 
 fn float(v: f64) -> Value {
     Value::Float(v)
@@ -358,6 +423,7 @@ impl Config {
                 feature_sigma_n: 1.0,
                 visibility: 0.9,
                 clutter_rate: 0.0,
+                target: None,
             },
             robot: RobotConfig {
                 max_step: 4.0,
@@ -366,7 +432,7 @@ impl Config {
                 initial_sigma: [4.0, 8.0, 2.0],
                 initial_sigma_scale: 1.0,
             },
-            sensor: SensorConfig { range: 20.0, half_angle_deg: 22.5, sigma_range: 0.03, sigma_bearing_deg: 0.125 },
+            sensor: SensorConfig { range: 20.0, half_angle_deg: 11.25, sigma_range: 0.03, sigma_bearing_deg: 0.125 },
             estimator: EstimatorConfig {
                 max_hypotheses: 30,
                 bhattacharyya_threshold: 0.729,
@@ -374,6 +440,7 @@ impl Config {
                 gate_probability: 0.95,
                 min_score: -10000.0,
                 count_created_matches: false,
+                max_assignments: 4096,
             },
             negative_info: NegativeInfoConfig {
                 method: NiMethod::MonteCarlo,
@@ -407,7 +474,9 @@ impl Config {
     /// `origin` (a file name) prefixes every message.
     ///
     /// # Errors
-    /// [`ConfigError::Syntax`] (with line and column), [`ConfigError::UnknownKey`]
+    /// [`ConfigError::TooLarge`] beyond [`crate::MAX_CONFIG_BYTES`];
+    /// [`ConfigError::Syntax`] (with line and column; also for nesting deeper
+    /// than [`crate::MAX_NESTING`]), [`ConfigError::UnknownKey`]
     /// (with the full key path), [`ConfigError::WrongType`] (with line and
     /// column) or [`ConfigError::Invalid`].
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Config, ConfigError> {
@@ -420,9 +489,10 @@ impl Config {
     /// # Errors
     /// As [`Config::from_toml_str`].
     pub fn merge_toml_str(&self, text: &str, origin: &str) -> Result<Config, ConfigError> {
+        crate::text::precheck(text, origin)?;
         let user: Table = text.parse::<Table>().map_err(|e| ConfigError::Syntax {
             origin: origin.to_string(),
-            message: e.to_string().trim_end().into(),
+            message: crate::text::syntax_message(text, &e),
         })?;
         let spans = toml::de::DeTable::parse(text).ok();
         let source = Source { text, spans: spans.as_ref().map(|s| s.get_ref()) };
@@ -432,11 +502,13 @@ impl Config {
     /// Reads a TOML file and merges it over the baseline ([`Config::from_toml_str`]).
     ///
     /// # Errors
-    /// [`ConfigError::Read`] naming the path when the file cannot be read; otherwise
-    /// as [`Config::from_toml_str`], with the path as origin.
+    /// [`ConfigError::Read`] naming the path when the file cannot be read;
+    /// [`ConfigError::TooLarge`] for a file beyond [`crate::MAX_CONFIG_BYTES`]
+    /// (it is never read further); [`ConfigError::Syntax`] naming the first
+    /// byte that is not UTF-8; otherwise as [`Config::from_toml_str`], with
+    /// the path as origin.
     pub fn from_file(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::Read { path: path.to_path_buf(), reason: io_reason(&e) })?;
+        let text = crate::text::read_file(path)?;
         Config::from_toml_str(&text, &path.display().to_string())
     }
 
@@ -449,7 +521,7 @@ impl Config {
         let n = &self.negative_info;
         let m = &self.mission;
         let k = |table, key, value, comment| ConfigKey { table, key, value, comment };
-        vec![
+        let mut keys = vec![
             k(
                 "world",
                 "rows",
@@ -513,7 +585,7 @@ impl Config {
                 "sensor",
                 "half_angle_deg",
                 float(s.half_angle_deg),
-                "deg, footprint half-angle [choice] SPEC §4: Table 4.1's 'sensor angle π/8' read as the half-angle (45° field of view)",
+                "deg, footprint half-angle [choice] SPEC §4: Table 4.1's 'sensor angle π/8' read as the full field of view (calibration, docs/MODEL.md)",
             ),
             k("sensor", "sigma_range", float(s.sigma_range), "m, range noise σ_r [Table 4.1]"),
             k("sensor", "sigma_bearing_deg", float(s.sigma_bearing_deg), "deg, bearing noise σ_b [Table 4.1]"),
@@ -547,6 +619,12 @@ impl Config {
                 "count_created_matches",
                 Value::Boolean(e.count_created_matches),
                 "true | false: N_f also counts matches to created features [choice] SPEC §6: §3.7 counts the a-priori map only",
+            ),
+            k(
+                "estimator",
+                "max_assignments",
+                int(e.max_assignments),
+                "most joint assignments enumerated per hypothesis and scan, a safety cap counted when hit [choice] SPEC §6: the thesis enumerates all",
             ),
             k(
                 "negative_info",
@@ -657,7 +735,14 @@ impl Config {
                 float(m.success_radius),
                 "m, d_s: success when the true robot ends this close to the true target [Table 4.1]",
             ),
-        ]
+        ];
+        // Optional keys, when present, follow the last key of their table.
+        if let Some(t) = w.target {
+            let o = &OPTIONAL_KEYS[0];
+            let at = keys.iter().rposition(|key| key.table == o.table).map_or(keys.len(), |i| i + 1);
+            keys.insert(at, k(o.table, o.key, int(t), o.comment));
+        }
+        keys
     }
 
     /// The configuration as a TOML table tree (the canonical key set).
@@ -687,6 +772,11 @@ impl Config {
             for key in keys.iter().filter(|k| k.table == table) {
                 out.push_str(&format!("# {}\n{} = {}\n", key.comment, key.key, format_value(&key.value)));
             }
+            for o in OPTIONAL_KEYS.iter().filter(|o| o.table == table) {
+                if !keys.iter().any(|k| k.table == o.table && k.key == o.key) {
+                    out.push_str(&format!("# {}\n# {} = {}\n", o.comment, o.key, o.example));
+                }
+            }
         }
         out
     }
@@ -710,11 +800,17 @@ impl Config {
     /// `"world"`, or an array element `"robot.odometry_sigma[2]"`.
     ///
     /// # Errors
-    /// [`ConfigError::UnknownKey`] naming the path.
+    /// [`ConfigError::UnknownKey`] naming the path; [`ConfigError::Unset`]
+    /// for an optional key ([`OPTIONAL_KEYS`]) the configuration does not set.
     pub fn get_path(&self, path: &str) -> Result<Value, ConfigError> {
         let (keys, index) = split_path(path)?;
         let root = self.to_table();
-        let value = lookup(&root, &keys, path)?;
+        let value = match lookup(&root, &keys, path) {
+            Err(_) if optional_key(&keys).is_some() => {
+                return Err(ConfigError::Unset { path: path.to_string() });
+            }
+            other => other?,
+        };
         match index {
             None => Ok(value.clone()),
             Some(i) => match value {
@@ -735,10 +831,14 @@ impl Config {
     pub fn with_override(&self, path: &str, value: Value) -> Result<Config, ConfigError> {
         let (keys, index) = split_path(path)?;
         let root = self.to_table();
-        let current = lookup(&root, &keys, path)?;
-        let value = match index {
-            None => value,
-            Some(i) => match current {
+        let value = match (index, optional_key(&keys)) {
+            // An optional key may be set whether or not it is present.
+            (None, Some(_)) => value,
+            (None, None) => {
+                lookup(&root, &keys, path)?;
+                value
+            }
+            (Some(i), _) => match lookup(&root, &keys, path)? {
                 Value::Array(a) if i < a.len() => {
                     let mut a = a.clone();
                     a[i] = value;
@@ -790,13 +890,13 @@ impl Config {
             if let Err(e) = Value::Table(candidate).try_into::<Config>() {
                 return ConfigError::WrongType {
                     origin: None,
-                    path: path.join("."),
+                    path: printable_line(&path.join(".")),
                     location: source.and_then(|s| s.locate(path, false)),
-                    message: e.message().to_string(),
+                    message: printable_line(e.message()),
                 };
             }
         }
-        ConfigError::WrongType { origin: None, path: String::new(), location: None, message: fallback.to_string() }
+        ConfigError::WrongType { origin: None, path: String::new(), location: None, message: printable_line(fallback) }
     }
 }
 
@@ -836,12 +936,22 @@ fn merge_into(
 ) -> Result<(), ConfigError> {
     for (key, value) in user {
         path.push(key.clone());
-        let known: Vec<String> = base.keys().cloned().collect();
+        let mut known: Vec<String> = base.keys().cloned().collect();
+        if base.get(key).is_none() && optional_key(path).is_some() {
+            base.insert(key.clone(), value.clone());
+            leaves.push((path.clone(), value.clone()));
+            path.pop();
+            continue;
+        }
+        if let [table] = path.as_slice().split_last().map_or(&[][..], |(_, up)| up) {
+            let absent = OPTIONAL_KEYS.iter().filter(|o| o.table == table && !base.contains_key(o.key));
+            known.extend(absent.map(|o| o.key.to_string()));
+        }
         match base.get_mut(key) {
             None => {
                 return Err(ConfigError::UnknownKey {
                     origin: None,
-                    path: path.join("."),
+                    path: printable_line(&path.join(".")),
                     location: source.and_then(|s| s.locate(path, true)),
                     known: canonical_order(known),
                 });
@@ -851,7 +961,7 @@ fn merge_into(
                 other => {
                     return Err(ConfigError::WrongType {
                         origin: None,
-                        path: path.join("."),
+                        path: printable_line(&path.join(".")),
                         location: source.and_then(|s| s.locate(path, false)),
                         message: format!("invalid type: {}, expected a table", other.type_str()),
                     });
@@ -894,7 +1004,7 @@ fn set_leaf(root: &mut Table, path: &[String], value: Value) {
 }
 
 fn unknown(path: &str, known: Vec<String>) -> ConfigError {
-    ConfigError::UnknownKey { origin: None, path: path.to_string(), location: None, known }
+    ConfigError::UnknownKey { origin: None, path: printable_line(path), location: None, known }
 }
 
 /// Splits `a.b[3]` into `(["a", "b"], Some(3))`.
@@ -944,14 +1054,5 @@ fn format_float(f: f64) -> String {
         if f > 0.0 { "inf".into() } else { "-inf".into() }
     } else {
         format!("{f:?}")
-    }
-}
-
-/// The operating system's reason without its ` (os error N)` suffix.
-fn io_reason(e: &std::io::Error) -> String {
-    let s = e.to_string();
-    match s.find(" (os error") {
-        Some(i) => s[..i].to_string(),
-        None => s,
     }
 }

@@ -78,6 +78,24 @@ pub enum ConfigError {
         /// What was expected and found.
         message: String,
     },
+    /// A configuration text larger than [`crate::MAX_CONFIG_BYTES`]:
+    /// `c.toml: the configuration is 52428800 bytes; at most 1048576 are accepted`.
+    #[error("{origin}: the configuration is {bytes} bytes; at most {limit} are accepted")]
+    TooLarge {
+        /// Where the text came from (a file name).
+        origin: String,
+        /// Its size in bytes (for a file, at least this many).
+        bytes: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// An optional key ([`crate::OPTIONAL_KEYS`]) that the configuration
+    /// does not set, asked for by [`crate::Config::get_path`].
+    #[error("'{path}' is not set (the key is optional; see `naps config --print` for what its absence means)")]
+    Unset {
+        /// The dotted key path.
+        path: String,
+    },
     /// A value that breaks a rule: `<toml path> = <value>: <rule>`,
     /// e.g. `sensor.range = -3: must be > 0`.
     #[error("{}{path} = {value}: {rule}", prefix(origin))]
@@ -116,8 +134,9 @@ impl ConfigError {
         match self {
             ConfigError::UnknownKey { path, .. }
             | ConfigError::WrongType { path, .. }
-            | ConfigError::Invalid { path, .. } => Some(path),
-            ConfigError::Read { .. } | ConfigError::Syntax { .. } => None,
+            | ConfigError::Invalid { path, .. }
+            | ConfigError::Unset { path } => Some(path),
+            ConfigError::Read { .. } | ConfigError::Syntax { .. } | ConfigError::TooLarge { .. } => None,
         }
     }
 }

@@ -58,16 +58,18 @@
 mod config;
 mod error;
 pub mod rng;
+mod text;
 mod validate;
 mod world;
 
 pub use config::{
-    BASELINE_TOML, Config, ConfigKey, EstimatorConfig, MissionConfig, NegativeInfoConfig, NiMethod, NiState, Plan,
-    RobotConfig, SensorConfig, TABLES, WorldConfig,
+    BASELINE_TOML, Config, ConfigKey, EstimatorConfig, MissionConfig, NegativeInfoConfig, NiMethod, NiState,
+    OPTIONAL_KEYS, OptionalKey, Plan, RobotConfig, SensorConfig, TABLES, WorldConfig,
 };
 pub use error::{ConfigError, Location};
 pub use rng::{MissionSeed, Purpose, poisson, standard_normal, uniform_index, uniform01};
-pub use validate::{MAX_FEATURES, MAX_GRID_CELLS};
+pub use text::{MAX_CONFIG_BYTES, MAX_NESTING};
+pub use validate::{MAX_COVARIANCE_BYTES, MAX_FEATURES, MAX_GRID_CELLS, MAX_MAGNITUDE, MIN_EXACT_TOLERANCE};
 pub use world::{
     MAX_WAYPOINTS, World, field_bounds, grid_node, nominal_start, prior_means, sample_world, survey_corners,
     survey_length, survey_waypoints,

@@ -20,7 +20,7 @@ fn baseline_fixture_parses_validates_and_matches_table_4_1() {
     let c = base();
     assert_eq!((c.world.rows, c.world.cols, c.world.spacing), (4, 4, 10.0));
     assert_eq!(c.estimator.bhattacharyya_threshold, 0.729);
-    assert_eq!(c.sensor.half_angle_deg, 22.5);
+    assert_eq!(c.sensor.half_angle_deg, 11.25);
     assert_eq!(c.robot.initial_sigma, [4.0, 8.0, 2.0]);
 }
 
@@ -90,7 +90,7 @@ fn derived_quantities() {
     assert_eq!(scaled.robot.initial_cov()[(1, 1)], 256.0);
     assert!((c.robot.max_turn() - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
     let sector = c.sensor.sector().unwrap();
-    assert!((sector.half_angle() - std::f64::consts::PI / 8.0).abs() < 1e-15);
+    assert!((sector.half_angle() - std::f64::consts::PI / 16.0).abs() < 1e-15);
     assert_eq!(sector.range(), 20.0);
     let r = c.sensor.noise_cov();
     assert!((r[(0, 0)] - 0.0009).abs() < 1e-15);
@@ -165,15 +165,15 @@ fn every_rule_gives_its_exact_message() {
         ("negative_info.ellipse_probability", f(0.0), "negative_info.ellipse_probability = 0: must be within (0, 1)"),
         ("negative_info.mc_points", i(0), "negative_info.mc_points = 0: must be within [1, 1000000]"),
         ("negative_info.mc_points", i(1_000_001), "negative_info.mc_points = 1000001: must be within [1, 1000000]"),
-        ("negative_info.exact_tolerance", f(0.0), "negative_info.exact_tolerance = 0: must be within (0, 0.1]"),
-        ("negative_info.exact_tolerance", f(0.5), "negative_info.exact_tolerance = 0.5: must be within (0, 0.1]"),
-        ("negative_info.grid_cell", f(0.0), "negative_info.grid_cell = 0: must be > 0"),
+        ("negative_info.exact_tolerance", f(0.0), "negative_info.exact_tolerance = 0: must be within [1e-13, 0.1]"),
         (
-            "negative_info.grid_cell",
-            f(0.01),
-            "negative_info.grid_cell = 0.01: the scan-count grid over the 100.0 m x 100.0 m mission region \
-             would have 100000000 cells (must be <= 4000000)",
+            "negative_info.exact_tolerance",
+            f(1e-14),
+            "negative_info.exact_tolerance = 1e-14: must be within [1e-13, 0.1]",
         ),
+        ("negative_info.exact_tolerance", f(0.5), "negative_info.exact_tolerance = 0.5: must be within [1e-13, 0.1]"),
+        ("negative_info.grid_cell", f(0.0), "negative_info.grid_cell = 0: must be > 0"),
+        ("negative_info.grid_cell", f(2e6), "negative_info.grid_cell = 2000000: must be <= 1000000"),
         ("negative_info.grid_confirm_detections", i(0), "negative_info.grid_confirm_detections = 0: must be >= 1"),
         ("negative_info.grid_prior_scans", f(-1.0), "negative_info.grid_prior_scans = -1: must be finite and >= 0"),
         ("negative_info.min_miss_probability", f(0.0), "negative_info.min_miss_probability = 0: must be within (0, 1)"),
@@ -188,6 +188,29 @@ fn every_rule_gives_its_exact_message() {
         ("mission.seek_max_steps", i(100_001), "mission.seek_max_steps = 100001: must be <= 100000"),
         ("mission.arrive_radius", f(0.0), "mission.arrive_radius = 0: must be > 0"),
         ("mission.success_radius", f(-1.0), "mission.success_radius = -1: must be > 0"),
+        // Negative zero is not > 0; magnitudes beyond a thousand kilometres are refused.
+        ("sensor.range", f(-0.0), "sensor.range = -0: must be > 0"),
+        ("sensor.range", f(1e308), "sensor.range = 1e308: must be <= 1000000"),
+        ("world.spacing", f(2e6), "world.spacing = 2000000: must be <= 1000000"),
+        ("world.feature_sigma_n", f(1e200), "world.feature_sigma_n = 1e200: must be <= 1000000"),
+        ("robot.max_step", f(1e7), "robot.max_step = 10000000: must be <= 1000000"),
+        ("robot.odometry_sigma[0]", f(1e200), "robot.odometry_sigma[0] = 1e200: must be <= 1000000"),
+        ("robot.initial_sigma[2]", f(1e200), "robot.initial_sigma[2] = 1e200: must be <= 1000000"),
+        ("sensor.sigma_range", f(1e200), "sensor.sigma_range = 1e200: must be <= 1000000"),
+        ("sensor.sigma_bearing_deg", f(1e200), "sensor.sigma_bearing_deg = 1e200: must be <= 1000000"),
+        ("estimator.match_weight", f(1e300), "estimator.match_weight = 1e300: must be <= 1000000"),
+        ("negative_info.grid_prior_scans", f(1e300), "negative_info.grid_prior_scans = 1e300: must be <= 1000000"),
+        ("mission.waypoint_spacing", f(1e300), "mission.waypoint_spacing = 1e300: must be <= 1000000"),
+        ("mission.seek_max_step", f(1e300), "mission.seek_max_step = 1e300: must be <= 1000000"),
+        ("mission.arrive_radius", f(1e300), "mission.arrive_radius = 1e300: must be <= 1000000"),
+        ("mission.success_radius", f(1e300), "mission.success_radius = 1e300: must be <= 1000000"),
+        ("world.target", i(16), "world.target = 16: must be < 16 (rows × cols)"),
+        ("world.target", i(17), "world.target = 17: must be < 16 (rows × cols)"),
+        (
+            "mission.survey_overshoot",
+            f(1e306),
+            "mission.survey_overshoot = 1e306: the survey path must have a finite, positive length (is inf m)",
+        ),
     ];
     for (path, value, expected) in cases {
         let err = base().with_override(path, value.clone()).expect_err(path);
@@ -214,7 +237,55 @@ fn rules_without_a_toml_spelling_are_checked_too() {
     let mut c = base();
     c.world.spacing = 1e300;
     let e = c.validate().unwrap_err();
-    assert_eq!(e.key_path(), Some("mission.survey_overshoot"), "{e}");
+    assert_eq!(e.to_string(), "world.spacing = 1e300: must be <= 1000000");
+    // A target outside a smaller field.
+    let mut c = base();
+    c.world.rows = 1;
+    c.world.cols = 1;
+    c.world.target = Some(1);
+    assert_eq!(c.validate().unwrap_err().to_string(), "world.target = 1: must be < 1 (rows × cols)");
+    c.world.target = Some(0);
+    c.validate().unwrap();
+}
+
+#[test]
+fn cross_field_rules() {
+    // The scan-count grid is limited only when the grid method is used; the
+    // count is the grid's own, (⌊w/c⌋ + 1)·(⌊h/c⌋ + 1): 0.05 m over 100 m is 2001², not 2000².
+    let fine = base().with_override("negative_info.grid_cell", f(0.05)).unwrap();
+    let mut t = toml::Table::new();
+    t.insert("method".into(), Value::String("grid".into()));
+    let e = fine.with_override("negative_info", Value::Table(t)).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "negative_info.grid_cell = 0.05: the scan-count grid over the 100.0 m x 100.0 m mission region \
+         would have 4004001 cells (must be <= 4000000)"
+    );
+    let coarse = base().with_override("negative_info.grid_cell", f(0.0501)).unwrap();
+    coarse.with_override("negative_info.method", Value::String("grid".into())).unwrap();
+    // The covariance memory of H hypotheses over the a-priori map.
+    let big = base().with_override("world.cols", i(2500)).unwrap_err();
+    assert_eq!(
+        big.to_string(),
+        "estimator.max_hypotheses = 30: 30 hypotheses of 10000 a-priori features would need about 178.9 GiB \
+         of covariance (2·H·(3 + 2·rows·cols)²·8 bytes must be <= 4 GiB)"
+    );
+    let mut c = base();
+    c.world.cols = 2000;
+    c.estimator.max_hypotheses = 1;
+    c.validate().unwrap();
+    c.estimator.max_hypotheses = 2;
+    assert_eq!(c.validate().unwrap_err().key_path(), Some("estimator.max_hypotheses"));
+    // A waypoint spacing longer than the whole survey is fine: the survey is P3 alone.
+    let long = base().with_override("mission.waypoint_spacing", f(1000.0)).unwrap();
+    assert_eq!(survey_waypoints(&long), vec![survey_corners(&long)[3]]);
+    // The smallest field, no overshoot: the survey still has a length (one spacing).
+    let mut t = toml::Table::new();
+    t.insert("rows".into(), i(1));
+    t.insert("cols".into(), i(1));
+    let tiny = base().with_override("world", Value::Table(t)).unwrap();
+    let tiny = tiny.with_override("mission.survey_overshoot", f(0.0)).unwrap();
+    assert_eq!(survey_length(&tiny), 10.0);
 }
 
 #[test]
@@ -234,7 +305,16 @@ fn boundary_values_are_accepted() {
         ("mission.seek_max_steps", i(0)),
         ("mission.survey_overshoot", f(0.0)),
         ("world.rows", i(1)),
-        ("world.cols", i(2500)),
+        ("world.cols", i(100)),
+        ("world.target", i(0)),
+        ("world.target", i(15)),
+        ("sensor.range", f(1e6)),
+        ("sensor.half_angle_deg", f(179.999_999_999_999_97)),
+        ("sensor.half_angle_deg", f(179.9)),
+        ("sensor.half_angle_deg", f(1e-300)),
+        ("negative_info.exact_tolerance", f(1e-13)),
+        ("estimator.match_weight", f(1e6)),
+        ("negative_info.grid_cell", f(0.01)),
     ];
     for (path, value) in ok {
         base().with_override(path, value.clone()).unwrap_or_else(|e| panic!("{path} = {value}: {e}"));
@@ -405,7 +485,7 @@ fn fingerprint_is_stable_and_sensitive() {
     assert_eq!(tiny == base(), tiny.fingerprint() == fp);
 }
 
-const GOLDEN_FINGERPRINT: &str = "37fe47164013c358";
+const GOLDEN_FINGERPRINT: &str = "b7d94f39fc47a5bd";
 
 // ---------------------------------------------------------------- world
 
@@ -597,4 +677,124 @@ fn docs_list_every_choice_with_its_value() {
         };
         assert!(row.contains(&value), "docs/MODEL.md's row for {key} does not show {value}: {row}");
     }
+}
+
+// ---------------------------------------------------------------- world.target (optional key)
+
+#[test]
+fn a_fixed_target_parses_prints_and_round_trips() {
+    assert_eq!(base().world.target, None);
+    let c = Config::from_toml_str("[world]\ntarget = 7\n", "t.toml").unwrap();
+    assert_eq!(c.world.target, Some(7));
+    assert_eq!(c.get_path("world.target").unwrap(), i(7));
+    let text = c.to_toml_string();
+    assert!(text.contains("\ntarget = 7\n"), "{text}");
+    assert!(!text.contains("# target ="), "{text}");
+    assert_eq!(Config::from_toml_str(&text, "printed").unwrap(), c);
+    assert_ne!(c.fingerprint(), base().fingerprint());
+    // Absent: a commented line says what it would be and what its absence means.
+    let text = base().to_toml_string();
+    let line = text.lines().position(|l| l == "# target = 5").expect("a commented target line");
+    assert!(text.lines().nth(line - 1).unwrap().contains("drawn uniformly per mission"), "{text}");
+    assert_eq!(Config::from_toml_str(&text.replace("# target = 5", "target = 5"), "c").unwrap().world.target, Some(5));
+    let e = base().get_path("world.target").unwrap_err();
+    assert!(matches!(&e, ConfigError::Unset { path } if path == "world.target"), "{e:?}");
+    assert_eq!(e.key_path(), Some("world.target"));
+    // Overrides set it whether or not it is present; values are checked.
+    let c = base().with_override("world.target", i(3)).unwrap();
+    assert_eq!(c.world.target, Some(3));
+    assert_eq!(c.with_override("world.target", i(9)).unwrap().world.target, Some(9));
+    let e = base().with_override("world.target", i(16)).unwrap_err();
+    assert_eq!(e.to_string(), "world.target = 16: must be < 16 (rows × cols)");
+    let e = Config::from_toml_str("[world]\ntarget = 17\n", "t.toml").unwrap_err();
+    assert_eq!(e.to_string(), "t.toml: world.target = 17: must be < 16 (rows × cols)");
+    let e = Config::from_toml_str("[world]\ntarget = -1\n", "t.toml").unwrap_err();
+    assert!(e.to_string().contains("line 2, column 10: world.target: invalid value: integer `-1`"), "{e}");
+    let e = Config::from_toml_str("[world]\ntarget = \"5\"\n", "t.toml").unwrap_err();
+    assert_eq!(e.key_path(), Some("world.target"), "{e}");
+    assert!(base().with_override("world.target[0]", i(1)).is_err());
+    // A misspelt key lists the optional key among the known ones.
+    let e = Config::from_toml_str("[world]\ntarget_index = 3\n", "t.toml").unwrap_err();
+    assert!(e.to_string().contains("clutter_rate, target)"), "{e}");
+    // Layering keeps it.
+    let layered = c.merge_toml_str("[world]\nvisibility = 0.5\n", "layer").unwrap();
+    assert_eq!(layered.world.target, Some(3));
+}
+
+#[test]
+fn a_fixed_target_changes_no_other_draw() {
+    let seed = MissionSeed { master: 1, mission: 0 };
+    let free = sample_world(&base(), &seed);
+    assert_eq!(free.target, GOLDEN_TARGET);
+    for t in [0, GOLDEN_TARGET, 15] {
+        let fixed = sample_world(&base().with_override("world.target", i(t as i64)).unwrap(), &seed);
+        assert_eq!(fixed.target, t);
+        assert_eq!(World { target: free.target, ..fixed }, free);
+    }
+}
+
+// ---------------------------------------------------------------- hostile text
+
+#[test]
+fn oversized_and_deeply_nested_text_is_refused_cleanly() {
+    let big = format!("# {}\n", "x".repeat(MAX_CONFIG_BYTES));
+    let e = Config::from_toml_str(&big, "big.toml").unwrap_err();
+    assert!(matches!(e, ConfigError::TooLarge { .. }), "{e:?}");
+    assert_eq!(
+        e.to_string(),
+        format!("big.toml: the configuration is {} bytes; at most 1048576 are accepted", MAX_CONFIG_BYTES + 3)
+    );
+    // Nesting a hundred thousand deep, in every form TOML has, on a small stack.
+    let depth = 100_000;
+    let inputs = [
+        format!("a = {}{}", "[".repeat(depth), "]".repeat(depth)),
+        format!("a = {}1{}", "{b = ".repeat(depth), "}".repeat(depth)),
+        format!("[{}]\n", vec!["a"; 10_000].join(".")),
+        format!("{} = 1\n", vec!["a"; depth].join(".")),
+        format!("[world]\nrows = {}4{}", "[".repeat(depth), "]".repeat(depth)),
+    ];
+    let outcome = std::thread::Builder::new()
+        .stack_size(256 * 1024)
+        .spawn(move || inputs.iter().map(|t| Config::from_toml_str(t, "deep.toml").map(|_| ())).collect::<Vec<_>>())
+        .unwrap()
+        .join()
+        .expect("no stack overflow, no panic");
+    for (n, r) in outcome.iter().enumerate() {
+        let e = r.as_ref().expect_err("refused");
+        let msg = e.to_string();
+        assert!(matches!(e, ConfigError::Syntax { .. }), "input {n}: {e:?}");
+        assert!(msg.starts_with("deep.toml: TOML parse error at line "), "input {n}: {msg}");
+        assert!(msg.len() < 500, "input {n}: a short message, not the whole line: {msg}");
+    }
+    assert!(outcome[0].as_ref().unwrap_err().to_string().contains("nested more than 32 deep"));
+}
+
+#[test]
+fn files_that_are_not_text_are_refused_with_their_place() {
+    let dir = std::env::temp_dir().join(format!("naps-scenario-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bin.toml");
+    std::fs::write(&path, b"[world]\nrows = 4\n\xc3\x28").unwrap();
+    let e = Config::from_file(&path).unwrap_err();
+    assert!(matches!(e, ConfigError::Syntax { .. }), "{e:?}");
+    assert!(e.to_string().ends_with("not UTF-8 text: byte 0xC3 at line 3, column 1 (byte offset 17) is not valid UTF-8; a TOML file must be UTF-8"), "{e}");
+    // Control characters are not echoed back.
+    std::fs::write(&path, b"\x1b[2J\x00\x07 = 1").unwrap();
+    let e = Config::from_file(&path).unwrap_err();
+    assert!(!e.to_string().chars().any(|c| c.is_control() && c != '\n'), "{e:?}");
+    // A file larger than the limit is not read to its end.
+    std::fs::write(&path, vec![b'#'; MAX_CONFIG_BYTES + 10]).unwrap();
+    let e = Config::from_file(&path).unwrap_err();
+    assert!(matches!(e, ConfigError::TooLarge { bytes, .. } if bytes == (MAX_CONFIG_BYTES + 10) as u64), "{e:?}");
+    // Neither is an endless one.
+    if std::path::Path::new("/dev/zero").exists() {
+        let e = Config::from_file(std::path::Path::new("/dev/zero")).unwrap_err();
+        assert!(matches!(e, ConfigError::TooLarge { .. }), "{e:?}");
+    }
+    let e = Config::from_file(&dir).unwrap_err();
+    assert!(matches!(e, ConfigError::Read { .. }), "a directory: {e:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+    // An empty text is the baseline.
+    assert_eq!(Config::from_toml_str("", "empty").unwrap(), base());
+    assert_eq!(Config::from_toml_str("\n# nothing\n\n", "empty").unwrap(), base());
 }

@@ -155,7 +155,8 @@ pub fn field_bounds(config: &Config) -> (Vec2, Vec2) {
 ///
 /// * [`Purpose::Map`]: one uniform per node for the displacement direction ([`prior_means`]);
 /// * [`Purpose::Features`]: two normals per feature, `f_k = m_k + (σ_E·n₁, σ_N·n₂)`;
-/// * [`Purpose::Target`]: one [`uniform_index`] over `0..rows·cols`;
+/// * [`Purpose::Target`]: one [`uniform_index`] over `0..rows·cols`, drawn even
+///   when `world.target` fixes the target (which then replaces it);
 /// * [`Purpose::Start`]: three normals, `true_start = nominal + s·(σ_E·n₁, σ_N·n₂, σ_θ·n₃)`,
 ///   heading wrapped, `s` = `initial_sigma_scale`.
 pub fn sample_world(config: &Config, seed: &MissionSeed) -> World {
@@ -174,7 +175,10 @@ pub fn sample_world(config: &Config, seed: &MissionSeed) -> World {
         })
         .collect();
 
-    let target = uniform_index(&mut seed.stream(Purpose::Target), means.len());
+    // Drawn even when the configuration fixes the target, so that fixing it
+    // changes nothing else (and the drawn value stays what it was).
+    let drawn = uniform_index(&mut seed.stream(Purpose::Target), means.len());
+    let target = w.target.unwrap_or(drawn);
 
     let start = nominal_start(config);
     let r = &config.robot;

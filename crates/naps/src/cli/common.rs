@@ -1,11 +1,13 @@
 //! Pieces shared by the commands: loading the configuration, progress bars,
-//! atomic file output.
+//! atomic file output, the interrupt flag, the output-directory guard.
 
 use super::Failure;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use naps_scenario::Config;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 
 /// The configuration of `--config FILE`, or the embedded baseline.
 pub(crate) fn load_config(path: Option<&Path>) -> Result<Config, Failure> {
@@ -45,4 +47,58 @@ pub(crate) fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Failure> 
         let _ = std::fs::remove_file(&tmp);
         fail(e)
     })
+}
+
+/// The process' interrupt flag: raised by the first Ctrl-C (or SIGTERM);
+/// a second one exits at once with code 130. Long commands check it between
+/// missions and stop with what is whole (docs/OUTPUT.md, "Interruption").
+pub(crate) fn interrupt_flag() -> Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let seen = Arc::clone(&flag);
+        // Without a handler (one already set, or no signal support) Ctrl-C
+        // keeps its default: the process ends, and atomic writes still
+        // leave no truncated file.
+        let _ = ctrlc::set_handler(move || {
+            if seen.swap(true, Ordering::SeqCst) {
+                eprintln!("\nsecond interrupt: quitting now (finished points are kept)");
+                std::process::exit(130);
+            }
+            eprintln!("\ninterrupt: finishing the missions in flight, then stopping (Ctrl-C again to quit now)");
+        });
+        flag
+    })
+    .clone()
+}
+
+/// Refuses to write over the results of another run. `manifest` is the JSON
+/// file of an earlier run in the output directory (`NAME.json`, or a shard's
+/// header); its `run_key` (the configuration hash of
+/// `naps_experiment::sweep::Sweep::run_key`) must equal `run_key`, unless
+/// `force`. No file there: nothing to mix, fine.
+pub(crate) fn guard_output(manifest: &Path, run_key: &str, now: &str, force: bool) -> Result<(), Failure> {
+    let Ok(text) = std::fs::read_to_string(manifest) else { return Ok(()) };
+    let old: serde_json::Value = serde_json::from_str(&text).unwrap_or(serde_json::Value::Null);
+    let field = |k: &str| old.get(k).map_or_else(|| "?".to_string(), |v| v.to_string().trim_matches('"').to_string());
+    let old_key = old.get("run_key").and_then(serde_json::Value::as_str);
+    if old_key == Some(run_key) {
+        return Ok(());
+    }
+    let was = format!(
+        "configuration hash {}, n = {}, seed = {}, sweep file hash {}",
+        old_key.unwrap_or("none (written by an older naps)"),
+        field("n"),
+        field("seed"),
+        field("sweep_hash")
+    );
+    if force {
+        eprintln!("--force: replacing the results in {} ({was}) with this run's ({now})", manifest.display());
+        return Ok(());
+    }
+    Err(Failure::config(format!(
+        "{} holds the results of a different run ({was}); this run is {now}. \
+         Refusing to mix them: choose another --out, or add --force to replace them",
+        manifest.display()
+    )))
 }

@@ -1,15 +1,18 @@
 //! Command-line front end: argument parsing, dispatch, exit codes.
 //!
-//! Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error.
+//! Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error,
+//! 130 interrupted (Ctrl-C or SIGTERM; finished work is kept).
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod common;
 mod config_cmd;
+mod merge;
 mod mission;
 mod ni;
 mod run;
+mod sweep;
 mod world;
 
 /// A failure to report: the message is printed on stderr, the code is the exit code.
@@ -32,7 +35,9 @@ impl Failure {
 }
 
 const AFTER_HELP: &str = "\
-Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error.
+Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error (the message names
+the field, its value and the rule), 130 interrupted by Ctrl-C or SIGTERM (`naps sweep` keeps
+every finished point and prints how to resume).
 
 With no --config, every command uses the embedded Table 4.1 baseline of the thesis
 (print it with `naps config --print`).";
@@ -61,6 +66,10 @@ enum Command {
     World(world::Args),
     /// Print or check a configuration.
     Config(config_cmd::Args),
+    /// Run one figure's parameter sweep (paired missions per point and series; CSV, SVG).
+    Sweep(sweep::Args),
+    /// Combine the shards of sweeps into the outputs of one unsharded run.
+    Merge(merge::Args),
 }
 
 /// Parses the arguments, runs the command, maps failures to exit codes.
@@ -72,6 +81,8 @@ pub(crate) fn main() -> ExitCode {
         Command::Ni(args) => ni::run(args),
         Command::World(args) => world::run(args),
         Command::Config(args) => config_cmd::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Merge(args) => merge::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

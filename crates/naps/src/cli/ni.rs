@@ -19,8 +19,8 @@ For `grid`, the footprint is recorded once on a 1 m grid and the Gaussian-weight
 of the feature is used: the term is ln P(not confirmed) = ln Σ_{k<n_d} C(ŝ,k) v^k (1−v)^(ŝ−k).
 
 Examples:
-  naps ni --mean 12,2 --cov 1.2,0.3,0.8 --range 20 --half-angle 22.5
-  naps ni --mean 19.5,3 --cov 1,0,1 --range 20 --half-angle 22.5 --method monte_carlo --json")]
+  naps ni --mean 12,2 --cov 1.2,0.3,0.8 --range 20 --half-angle 11.25
+  naps ni --mean 19.5,3 --cov 1,0,1 --range 20 --half-angle 11.25 --method monte_carlo --json")]
 pub(crate) struct Args {
     /// Mean of the relative position, metres: X,Y (X forward, Y left).
     #[arg(
@@ -45,8 +45,8 @@ pub(crate) struct Args {
     /// Footprint radius, metres.
     #[arg(long, default_value_t = 20.0)]
     range: f64,
-    /// Footprint half-angle, degrees.
-    #[arg(long, default_value_t = 22.5, value_name = "DEGREES")]
+    /// Footprint half-angle, degrees (the baseline's `sensor.half_angle_deg`).
+    #[arg(long, default_value_t = 11.25, value_name = "DEGREES")]
     half_angle: f64,
     /// Method: exact, monte_carlo, grid, or all.
     #[arg(long, default_value = "all", value_parser = ["exact", "monte_carlo", "grid", "all"])]

@@ -1,0 +1,184 @@
+//! Timing of the EKF-SLAM operations of one hypothesis, at 16, 36 and 100
+//! features (state dimension 35, 75 and 203).
+//!
+//! ## Setup (fixed, no random numbers drawn at run time)
+//!
+//! [`build_state`] makes a state whose covariance is dense and correlated the
+//! way a hypothesis' is after a few steps of a mission:
+//!
+//! 1. the robot at `(15, −15, π/2)` with the baseline initial σ
+//!    `(4 m, 8 m, 2°)`;
+//! 2. `n − 2` a-priori features on a square grid of spacing 10 m, each with a
+//!    covariance of σ ≈ 1 m and a small correlation taken from a fixed
+//!    xorshift sequence (seed 20110509);
+//! 3. six steps of `predict` (3 m ahead, baseline odometry noise), each
+//!    followed by an `update` — four with one pairing, two with two — whose
+//!    measurements are the predicted ones perturbed by a few σ of the
+//!    baseline sonar noise (so the updates move the mean and correlate the
+//!    robot with every feature it touched);
+//! 4. two `augment`s (new features at 8 m and 12 m), giving `n` features.
+//!
+//! The timed operations then run on that state: `predict`, `augment` and
+//! `update` on a fresh clone per iteration (criterion's `iter_batched_ref`,
+//! so the clone is not timed; `clone` is timed separately for reference);
+//! `predict_measurement` and `joint_innovation` read the state only.
+//!
+//! Run: `cargo bench -p naps-ekf --bench ekf -- --warm-up-time 1 --measurement-time 2`.
+//! Timed with the thread's CPU time (`benches/support` of naps-experiment);
+//! `NAPS_BENCH_CLOCK=wall` for wall time.
+#![allow(clippy::unwrap_used)]
+
+#[path = "../../experiment/benches/support/cpu_clock.rs"]
+mod cpu_clock;
+#[macro_use]
+#[path = "../../experiment/benches/support/criterion_cpu.rs"]
+mod criterion_cpu;
+
+/// The allocator of the `naps` binary, so that the timings measure what it runs.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+use criterion::{BatchSize, BenchmarkId, Criterion, measurement::Measurement};
+use naps_ekf::{Pairing, SlamState};
+use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Vec2};
+use std::f64::consts::PI;
+use std::hint::black_box;
+
+/// A fixed xorshift64* sequence in [−1, 1) (no dependency, same numbers everywhere).
+struct Fixed(u64);
+
+impl Fixed {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let v = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
+        (v >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+fn noise() -> Mat2 {
+    Mat2::new(0.03f64.powi(2), 0.0, 0.0, 0.125f64.to_radians().powi(2))
+}
+
+fn odometry() -> Mat3 {
+    Mat3::from_diagonal(&nalgebra::Vector3::new(0.01, 0.01, 1.0f64.to_radians().powi(2)))
+}
+
+/// The state of the module docs, with `n` features (`n ≥ 4`).
+fn build_state(n: usize) -> SlamState {
+    let mut rng = Fixed(20110509);
+    let robot_cov = Mat3::from_diagonal(&nalgebra::Vector3::new(16.0, 64.0, 2.0f64.to_radians().powi(2)));
+    let mut s = SlamState::new(Pose2::new(15.0, -15.0, PI / 2.0), &robot_cov).unwrap();
+    let n_prior = n - 2;
+    let side = (n_prior as f64).sqrt().ceil() as usize;
+    for k in 0..n_prior {
+        let (i, j) = (k / side, k % side);
+        let (se, sn) = (1.0 + 0.2 * rng.next(), 1.0 + 0.2 * rng.next());
+        let rho = 0.3 * rng.next();
+        let cov = Mat2::new(se * se, rho * se * sn, rho * se * sn, sn * sn);
+        s.add_prior_feature(&Gaussian2::new_unchecked(Vec2::new(10.0 * j as f64, 10.0 * i as f64), cov)).unwrap();
+    }
+    let r = noise();
+    let q = odometry();
+    for step in 0..6 {
+        s.predict(&Pose2::new(3.0, 0.0, 0.02 * rng.next()), &q).unwrap();
+        let k = if step < 4 { 1 } else { 2 };
+        let pairings: Vec<Pairing> = (0..k)
+            .map(|a| {
+                let f = (3 * step + 5 * a) % n_prior;
+                let pm = s.predict_measurement(f, &r).unwrap();
+                let z = RangeBearing::new(
+                    pm.z_hat.range + 3.0 * 0.03 * rng.next(),
+                    pm.z_hat.bearing + 3.0 * 0.125f64.to_radians() * rng.next(),
+                );
+                Pairing { feature: f, z }
+            })
+            .collect();
+        let ji = s.joint_innovation(&pairings, &r).unwrap();
+        s.update(&ji).unwrap();
+    }
+    s.augment(&RangeBearing::new(8.0, 0.1), &r).unwrap();
+    s.augment(&RangeBearing::new(12.0, -0.15), &r).unwrap();
+    assert_eq!(s.n_features(), n);
+    s.check_covariance().unwrap();
+    s
+}
+
+/// One or two pairings against `s`: the predicted measurements of features
+/// 0 and `n/2`, perturbed by about one σ of the sonar noise.
+fn pairings(s: &SlamState, k: usize) -> Vec<Pairing> {
+    let r = noise();
+    [0, s.n_features() / 2]
+        .iter()
+        .take(k)
+        .map(|&f| {
+            let pm = s.predict_measurement(f, &r).unwrap();
+            Pairing { feature: f, z: RangeBearing::new(pm.z_hat.range + 0.02, pm.z_hat.bearing - 0.1f64.to_radians()) }
+        })
+        .collect()
+}
+
+const SIZES: [usize; 3] = [16, 36, 100];
+
+fn ekf<M: Measurement + 'static>(c: &mut Criterion<M>) {
+    let r = noise();
+    let q = odometry();
+    let states: Vec<(usize, SlamState)> = SIZES.iter().map(|&n| (n, build_state(n))).collect();
+
+    let mut g = c.benchmark_group("ekf/clone");
+    for (n, s) in &states {
+        g.bench_with_input(BenchmarkId::from_parameter(n), s, |b, s| b.iter(|| black_box(s).clone()));
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("ekf/predict");
+    let u = Pose2::new(3.0, 0.1, 0.05);
+    for (n, s) in &states {
+        g.bench_with_input(BenchmarkId::from_parameter(n), s, |b, s| {
+            b.iter_batched_ref(|| s.clone(), |s| s.predict(black_box(&u), black_box(&q)), BatchSize::SmallInput)
+        });
+    }
+    g.finish();
+
+    let mut g = c.benchmark_group("ekf/predict_measurement");
+    for (n, s) in &states {
+        g.bench_with_input(BenchmarkId::from_parameter(n), s, |b, s| {
+            b.iter(|| s.predict_measurement(black_box(n / 2), black_box(&r)))
+        });
+    }
+    g.finish();
+
+    for k in [1usize, 2] {
+        let mut g = c.benchmark_group(format!("ekf/joint_innovation/{k}_pairing"));
+        for (n, s) in &states {
+            let p = pairings(s, k);
+            g.bench_with_input(BenchmarkId::from_parameter(n), s, |b, s| {
+                b.iter(|| s.joint_innovation(black_box(&p), black_box(&r)))
+            });
+        }
+        g.finish();
+    }
+
+    for k in [1usize, 2] {
+        let mut g = c.benchmark_group(format!("ekf/update/{k}_pairing"));
+        for (n, s) in &states {
+            let ji = s.joint_innovation(&pairings(s, k), &r).unwrap();
+            g.bench_with_input(BenchmarkId::from_parameter(n), s, |b, s| {
+                b.iter_batched_ref(|| s.clone(), |s| s.update(black_box(&ji)), BatchSize::SmallInput)
+            });
+        }
+        g.finish();
+    }
+
+    let mut g = c.benchmark_group("ekf/augment");
+    let z = RangeBearing::new(14.0, 0.2);
+    for (n, s) in &states {
+        g.bench_with_input(BenchmarkId::from_parameter(n), s, |b, s| {
+            b.iter_batched_ref(|| s.clone(), |s| s.augment(black_box(&z), black_box(&r)), BatchSize::SmallInput)
+        });
+    }
+    g.finish();
+}
+
+naps_bench_main!(ekf);

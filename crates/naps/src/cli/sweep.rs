@@ -1,0 +1,297 @@
+//! `naps sweep`: one thesis figure — a parameter sweep of paired missions.
+
+use super::Failure;
+use super::common::{guard_output, interrupt_flag, progress_bar, write_atomic};
+use naps_experiment::sweep::{MissionRow, PointSummary, Shard, Sweep, SweepError, missions_csv, parse_missions_csv};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+const AFTER_HELP: &str = "\
+A sweep file (fixtures/figures/*.toml) names the swept configuration path(s) and values, the
+series (scorer + overrides), n per point, the seed and the plot. At every point each series flies
+the same worlds (mission i uses seed (S, i) at every point and in every series), so each series is
+paired against the reference (McNemar's exact test, paired 95% interval).
+
+Outputs in DIR (docs/OUTPUT.md describes every column):
+  NAME.csv            one row per point and series: rate, SE, Wilson 95%, paired difference, ...
+  NAME.svg            success [%] against the swept value, ±kσ error bars (the thesis' figure)
+  NAME.missions.csv   one row per point, series and mission
+  NAME.json           what was run: sweep-file hash, seed, n, configuration fingerprints
+With --shard K/N only the missions i with i % N == K are flown and DIR gets
+NAME.shard-K-of-N.missions.csv and NAME.shard-K-of-N.json; `naps merge` combines shards into
+exactly the bytes of one unsharded run. Results are the same bytes for any thread count.
+
+Each finished point is kept in DIR/.points/NAME/ (written atomically); after an interruption,
+--resume reuses every point whose file matches (seed, n, shard, configurations) and ends with the
+same bytes as an uninterrupted run.
+
+Ctrl-C (or SIGTERM) stops cleanly: the missions in flight finish, the unfinished point is
+discarded, every finished point stays in DIR/.points/NAME/, and the command prints how to resume;
+exit code 130. A second Ctrl-C quits at once (no file is ever left half-written).
+
+DIR/NAME.json records the run's configuration hash (n, seed, swept values, each series' scorer and
+configuration fingerprint). A DIR that holds the results of a different run is refused (exit 2)
+unless --force, so no directory silently mixes results.
+
+Examples:
+  naps sweep fixtures/figures/fig4-4.toml --quick --out out/quick
+  naps sweep fixtures/figures/fig4-4.toml --shard 3/10 --out out/shards/3
+  naps merge out/shards/* --out out/fig4-4";
+
+/// Arguments of `naps sweep`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = AFTER_HELP)]
+pub(crate) struct Args {
+    /// The sweep file (e.g. fixtures/figures/fig4-4.toml); its stem names the outputs.
+    #[arg(value_name = "FIGURE.toml")]
+    file: PathBuf,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "out/sweeps")]
+    out: PathBuf,
+    /// Missions per point and series (default: the file's n, the thesis' n).
+    #[arg(long, short = 'n', value_name = "N", conflicts_with = "quick")]
+    missions: Option<u64>,
+    /// Use the file's quick n (a few minutes for every figure).
+    #[arg(long)]
+    quick: bool,
+    /// Fly only shard K of N: the missions i with i % N == K, at every point.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
+    /// Reuse the finished points in DIR/.points that match this run.
+    #[arg(long)]
+    resume: bool,
+    /// Replace the results of a different run (another configuration hash) in DIR.
+    #[arg(long)]
+    force: bool,
+    /// Fly only these points (comma-separated indices from 0); the final
+    /// outputs are written once every point is done (finish with --resume).
+    #[arg(long, value_delimiter = ',', value_name = "i,j")]
+    points: Option<Vec<usize>>,
+    /// Print what would be flown (a last line `missions N`: points × series × missions) and exit.
+    #[arg(long)]
+    dry_run: bool,
+}
+
+/// The checkpoint file of `point`.
+fn checkpoint(dir: &Path, point: usize, shard: Shard) -> PathBuf {
+    if shard.is_whole() {
+        dir.join(format!("point-{point:02}.missions.csv"))
+    } else {
+        dir.join(format!("point-{point:02}.{}.missions.csv", shard.tag()))
+    }
+}
+
+pub(crate) fn run(args: Args) -> Result<(), Failure> {
+    let sweep = Sweep::from_file(&args.file).map_err(Failure::config)?;
+    let n = match (args.missions, args.quick) {
+        (Some(n), _) => n,
+        (None, true) => sweep.quick_n,
+        (None, false) => sweep.n,
+    };
+    if n == 0 {
+        return Err(Failure::config("--missions = 0: must be >= 1"));
+    }
+    let shard = args.shard.unwrap_or(Shard::WHOLE);
+    let all = sweep.points.len();
+    let selected: Vec<usize> = match &args.points {
+        None => (0..all).collect(),
+        Some(list) => {
+            if let Some(bad) = list.iter().find(|&&p| p >= all) {
+                return Err(Failure::config(format!(
+                    "--points {bad}: {} has {all} points (0..{})",
+                    args.file.display(),
+                    all.saturating_sub(1)
+                )));
+            }
+            let mut list = list.clone();
+            list.sort_unstable();
+            list.dedup();
+            list
+        }
+    };
+    let missions = shard.missions(n);
+    let flights = sweep.flights(selected.len(), n, shard);
+    if args.dry_run {
+        println!(
+            "sweep {} ({}, hash {}): {} of {all} points x {} series x {} missions (n = {n}, shard {shard})",
+            sweep.name,
+            args.file.display(),
+            sweep.hash,
+            selected.len(),
+            sweep.series.len(),
+            missions.len()
+        );
+        println!("missions {flights}");
+        return Ok(());
+    }
+    let run_key = sweep.run_key(n);
+    let manifest = if shard.is_whole() {
+        args.out.join(format!("{}.json", sweep.name))
+    } else {
+        args.out.join(format!("{}.json", sweep.shard_stem(shard)))
+    };
+    let now = format!("configuration hash {run_key}, n = {n}, seed = {}, sweep file hash {}", sweep.seed, sweep.hash);
+    guard_output(&manifest, &run_key, &now, args.force)?;
+    let stop = interrupt_flag();
+    let points_dir = args.out.join(".points").join(&sweep.name);
+    std::fs::create_dir_all(&points_dir)
+        .map_err(|e| Failure::runtime(format!("cannot create '{}': {e}", points_dir.display())))?;
+
+    let started = Instant::now();
+    let bar = progress_bar(flights, &sweep.name);
+    let per_point_flights = sweep.flights(1, n, shard);
+    let mut rows_of: Vec<Option<Vec<MissionRow>>> = vec![None; all];
+    let mut resumed = 0usize;
+    let mut kept: Vec<usize> = Vec::new();
+    for (k, &point) in selected.iter().enumerate() {
+        if stop.load(Ordering::SeqCst) {
+            bar.finish_and_clear();
+            return Err(interrupted(&args, &points_dir, &kept, None));
+        }
+        let x = &sweep.points[point].x;
+        bar.set_message(format!("{} point {}/{} (x = {x})", sweep.name, k + 1, selected.len()));
+        let path = checkpoint(&points_dir, point, shard);
+        if args.resume && path.exists() {
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| Failure::runtime(format!("cannot read '{}': {e}", path.display())))?;
+            match sweep.read_point_file(point, n, shard, &text) {
+                Ok(rows) => {
+                    rows_of[point] = Some(rows);
+                    kept.push(point);
+                    resumed += 1;
+                    // Out of the count, so that the ETA is the remaining points'.
+                    bar.dec_length(per_point_flights);
+                    continue;
+                }
+                Err(why) => bar.suspend(|| eprintln!("{}: flying point {point} again: {why}", path.display())),
+            }
+        }
+        let rows = match sweep.run_point_until(point, &missions, &|k| bar.inc(k), &stop) {
+            Ok(rows) => rows,
+            Err(e @ SweepError::Interrupted { .. }) => {
+                bar.finish_and_clear();
+                return Err(interrupted(&args, &points_dir, &kept, Some(e)));
+            }
+            Err(e) => return Err(Failure::runtime(e)),
+        };
+        let text = sweep.point_file(point, n, shard, &rows).map_err(Failure::runtime)?;
+        write_atomic(&path, text.as_bytes())?;
+        // Read back what was written, so that every summary comes from the
+        // same text a resume or a merge would read.
+        let rows = parse_missions_csv(&text, &path.display().to_string()).map_err(Failure::runtime)?;
+        rows_of[point] = Some(rows);
+        kept.push(point);
+    }
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let note = if resumed > 0 { format!(", {resumed} points resumed") } else { String::new() };
+    eprintln!(
+        "{}: {} missions in {wall:.1} s on {} threads{note}",
+        sweep.name,
+        flights - per_point_flights * resumed as u64,
+        rayon::current_num_threads()
+    );
+    if selected.len() < all {
+        println!(
+            "{}: points {} done (kept in {}); finish with: {}",
+            sweep.name,
+            selected.iter().map(ToString::to_string).collect::<Vec<_>>().join(","),
+            points_dir.display(),
+            resume_command(&args)
+        );
+        return Ok(());
+    }
+    let rows: Vec<MissionRow> = rows_of.into_iter().flatten().flatten().collect();
+    if shard.is_whole() {
+        let outputs = sweep.outputs(n, rows).map_err(Failure::runtime)?;
+        let files = [
+            (format!("{}.csv", sweep.name), &outputs.summary_csv),
+            (format!("{}.svg", sweep.name), &outputs.svg),
+            (format!("{}.missions.csv", sweep.name), &outputs.missions_csv),
+            (format!("{}.json", sweep.name), &outputs.info_json),
+        ];
+        for (name, text) in files {
+            write_atomic(&args.out.join(name), text.as_bytes())?;
+        }
+        print_summary(&sweep, n, &outputs.points);
+        println!("wrote {}/{}.{{csv,svg,missions.csv,json}}", args.out.display(), sweep.name);
+    } else {
+        let stem = sweep.shard_stem(shard);
+        let csv = missions_csv(&rows).map_err(Failure::runtime)?;
+        let header = sweep.shard_header(n, shard, rows.len() as u64);
+        let json = serde_json::to_string_pretty(&header).map_err(Failure::runtime)? + "\n";
+        write_atomic(&args.out.join(format!("{stem}.missions.csv")), csv.as_bytes())?;
+        write_atomic(&args.out.join(format!("{stem}.json")), json.as_bytes())?;
+        println!(
+            "{}: shard {shard}, {} rows; wrote {}/{stem}.{{missions.csv,json}}; combine the shards with `naps merge DIR... --out DIR`",
+            sweep.name,
+            rows.len(),
+            args.out.display()
+        );
+    }
+    Ok(())
+}
+
+/// The command that finishes this run: the same file, output, n and shard, with --resume.
+fn resume_command(args: &Args) -> String {
+    let mut c = format!("naps sweep {} --out {}", args.file.display(), args.out.display());
+    match (args.missions, args.quick) {
+        (Some(n), _) => c.push_str(&format!(" --missions {n}")),
+        (None, true) => c.push_str(" --quick"),
+        (None, false) => {}
+    }
+    if let Some(shard) = args.shard.filter(|s| !s.is_whole()) {
+        c.push_str(&format!(" --shard {shard}"));
+    }
+    c.push_str(" --resume");
+    c
+}
+
+/// The failure of an interrupted sweep (exit code 130): what was kept, what
+/// was discarded, and how to finish.
+fn interrupted(args: &Args, points_dir: &Path, kept: &[usize], during: Option<SweepError>) -> Failure {
+    let kept_text = if kept.is_empty() {
+        "no point was finished".to_string()
+    } else {
+        format!(
+            "{} finished point(s) kept in {} (points {})",
+            kept.len(),
+            points_dir.display(),
+            kept.iter().map(ToString::to_string).collect::<Vec<_>>().join(",")
+        )
+    };
+    let discarded = during.map(|e| format!("; {e}")).unwrap_or_default();
+    Failure {
+        code: 130,
+        message: format!(
+            "interrupted: {kept_text}{discarded}; no output file was left half-written. Finish with: {}",
+            resume_command(args)
+        ),
+    }
+}
+
+/// Prints one line per point: each series' rate ± its error bar, and each
+/// series against the reference.
+pub(crate) fn print_summary(sweep: &Sweep, n: u64, points: &[PointSummary]) {
+    let k = sweep.error_bars;
+    println!("{}: {} — n = {n} per point and series, error bars ±{k}σ", sweep.name, sweep.title_for(n));
+    let reference = &sweep.series[sweep.reference].name;
+    for ps in points {
+        let mut line = format!("  x = {:<22}", ps.x.to_string());
+        for (spec, s) in sweep.series.iter().zip(&ps.series) {
+            line.push_str(&format!("  {} {:5.1}% ± {:4.1}", spec.name, 100.0 * s.rate, 100.0 * k * s.standard_error));
+        }
+        for (spec, d) in sweep.series.iter().zip(&ps.paired) {
+            if let Some(d) = d {
+                line.push_str(&format!(
+                    "  [{} − {reference}: {:+.1} pts, p = {:.2}]",
+                    spec.name,
+                    100.0 * d.difference,
+                    d.mcnemar_p
+                ));
+            }
+        }
+        println!("{line}");
+    }
+}
