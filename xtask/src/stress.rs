@@ -31,7 +31,8 @@ Checks: no panic, no mission error, every number of every record finite; for the
 missions also every pose, covariance (symmetric, non-negative variances) and score of the
 replay. Reports per scorer the successes, how missions ended (arrived, budget, extinct), the
 most hypotheses alive, every diagnostic counter of the tree summed, and the wall time.
-Missions cost ~30–50 ms each per scorer on one core: the defaults take about an hour on two.
+A baseline mission costs 3–7 ms per scorer on one core: the defaults take about 15 minutes on two
+(2026-12-12: 605 s for the baseline missions, the extreme ones after).
 ";
 
 /// Runs the task.

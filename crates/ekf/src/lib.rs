@@ -33,6 +33,11 @@
 //! the optimal posterior plus the PSD term `E·S·Eᵀ`, so rounding in `K`
 //! cannot make `P` indefinite to first order — at `O(n²k)` instead of the
 //! `O(n³)` of forming `I − KH`. The result is symmetrised exactly.
+//! Second-order rounding remains: where an update or a prediction removes
+//! (almost) all of a variance, it can land a few ulps below zero
+//! (−1.9·10⁻²⁴ was seen by `cargo xtask stress` in an extreme configuration);
+//! `update` and `predict` clamp such a diagonal entry at 0, and change
+//! nothing else (the committed datasets are the same bytes with and without).
 //!
 //! ## Errors, not panics
 //!
@@ -628,6 +633,11 @@ impl SlamState {
             for j in 0..3 {
                 self.cov[(i, j)] = 0.5 * (new_rr[(i, j)] + new_rr[(j, i)]);
             }
+            // `J₁PJ₁ᵀ` of a (nearly) singular block can round a few ulps
+            // below zero; a variance is never negative.
+            if self.cov[(i, i)] < 0.0 {
+                self.cov[(i, i)] = 0.0;
+            }
         }
         let n = self.dim();
         for j in 3..n {
@@ -885,6 +895,12 @@ impl SlamState {
                 for ((x, mr), kr) in upper.iter_mut().zip(&mc[..j]).zip(&kc[..j]) {
                     *x -= kj * mr + ej * kr;
                 }
+            }
+            // A variance that the update (almost) removes can end a few ulps
+            // below zero by rounding; a variance is never negative. (Found by
+            // `cargo xtask stress`; tests/regressions.rs in naps-experiment.)
+            if lower[0] < 0.0 {
+                lower[0] = 0.0;
             }
         }
         Ok(())

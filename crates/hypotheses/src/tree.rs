@@ -27,7 +27,12 @@ pub struct Scan {
 pub struct Diagnostics {
     /// Children generated (joint assignments that passed the gates).
     pub children: u64,
-    /// Pairings rejected because their innovation covariance was not PD.
+    /// Features the individual gate could not test: their measurement has no
+    /// Jacobian (the feature at the robot's position, range < 1e-9 m — at the
+    /// baseline the only cause seen, 78 times in 300 POS missions; presumably
+    /// the seek phase, which steers the robot exactly onto its target's
+    /// estimate), or a pairing's innovation covariance was not positive
+    /// definite. Either way the pairing is not made.
     pub gate_failures: u64,
     /// Joint assignments rejected because `S_J` could not be factored.
     pub joint_failures: u64,

@@ -52,7 +52,7 @@ pub(crate) struct Args {
     /// Missions per point and series (default: the file's n, the thesis' n).
     #[arg(long, short = 'n', value_name = "N", conflicts_with = "quick")]
     missions: Option<u64>,
-    /// Use the file's quick n (a few minutes for every figure).
+    /// Use the file's quick n (seconds per figure; about 40 s for all of them).
     #[arg(long)]
     quick: bool,
     /// Fly only shard K of N: the missions i with i % N == K, at every point.
@@ -285,13 +285,24 @@ pub(crate) fn print_summary(sweep: &Sweep, n: u64, points: &[PointSummary]) {
         for (spec, d) in sweep.series.iter().zip(&ps.paired) {
             if let Some(d) = d {
                 line.push_str(&format!(
-                    "  [{} − {reference}: {:+.1} pts, p = {:.2}]",
+                    "  [{} − {reference}: {:+.1} pts, {}]",
                     spec.name,
                     100.0 * d.difference,
-                    d.mcnemar_p
+                    p_value(d.mcnemar_p)
                 ));
             }
         }
         println!("{line}");
+    }
+}
+
+/// A p-value for the console: two decimals, or `p < 0.001`.
+fn p_value(p: f64) -> String {
+    if p < 0.001 {
+        "p < 0.001".to_string()
+    } else if p < 0.01 {
+        format!("p = {p:.3}")
+    } else {
+        format!("p = {p:.2}")
     }
 }
