@@ -669,15 +669,6 @@ impl SlamState {
         self.predict_measurement_with(i, r, &self.robot(), &self.robot_cov())
     }
 
-    /// The predicted measurements of every feature, in index order (`Err`
-    /// for a feature at the robot's position), sharing the robot's pose and
-    /// covariance: what a hypothesiser gating a scan needs.
-    pub fn predict_all_measurements(&self, r: &Mat2) -> Vec<Result<PredictedMeasurement, EkfError>> {
-        let robot = self.robot();
-        let prr = self.robot_cov();
-        (0..self.n_features()).map(|i| self.predict_measurement_with(i, r, &robot, &prr)).collect()
-    }
-
     /// As [`SlamState::predict_measurement`], with the robot's pose and
     /// covariance given (callers predicting many features compute them once).
     #[inline]

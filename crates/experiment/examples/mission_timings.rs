@@ -250,21 +250,12 @@ fn sweeps(base: &Config) -> Vec<(&'static str, &'static str, u64, Vec<Point>)> {
     out
 }
 
+#[path = "support/git.rs"]
+mod git;
+
+/// `NAPS_COMMIT` when set (a report of an exported tree), else the checkout's commit.
 fn git_commit() -> String {
-    if let Ok(c) = std::env::var("NAPS_COMMIT") {
-        return c;
-    }
-    let git = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    let hash = git(&["rev-parse", "--short", "HEAD"]).unwrap_or_else(|| "unknown".into());
-    let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
-    if dirty { format!("{hash}+dirty") } else { hash }
+    std::env::var("NAPS_COMMIT").unwrap_or_else(|_| git::git_commit())
 }
 
 fn usage() -> ! {

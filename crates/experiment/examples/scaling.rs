@@ -155,19 +155,9 @@ fn chart(cases: &[Case], sweep: &str, title: &str, x_label: &str, note: &str) ->
     .render(760.0, 460.0)
 }
 
-fn git_commit() -> String {
-    let git = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    let hash = git(&["rev-parse", "--short", "HEAD"]).unwrap_or_else(|| "unknown".into());
-    let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
-    if dirty { format!("{hash}+dirty") } else { hash }
-}
+#[path = "support/git.rs"]
+mod git;
+use git::git_commit;
 
 fn main() {
     let mut missions = 50u64;

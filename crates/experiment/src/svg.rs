@@ -227,6 +227,15 @@ pub fn tick_decimals(step: f64) -> usize {
     if !(step > 0.0 && step.is_finite()) || step >= 1.0 { 0 } else { (-step.log10().floor()).max(0.0) as usize }
 }
 
+/// Whether [`Canvas::axes_grid`] draws vertical grid lines at the x ticks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum XGrid {
+    /// Grid lines at every x tick.
+    Lines,
+    /// None (under bars, where they would cut through them).
+    None,
+}
+
 /// A drawing surface with a data→pixel transform.
 #[derive(Debug, Clone)]
 pub struct Canvas {
@@ -527,7 +536,7 @@ impl Canvas {
         y_ticks: &[f64],
         y_decimals: usize,
     ) {
-        self.axes_grid(x_label, y_label, x_ticks, y_ticks, y_decimals, true);
+        self.axes_grid(x_label, y_label, x_ticks, y_ticks, y_decimals, XGrid::Lines);
     }
 
     /// As [`Canvas::axes_labelled`]; `x_grid` says whether vertical grid
@@ -539,7 +548,7 @@ impl Canvas {
         x_ticks: &[(f64, String)],
         y_ticks: &[f64],
         y_decimals: usize,
-        x_grid: bool,
+        x_grid: XGrid,
     ) {
         let (left, top, right, bottom) = self.area;
         let grid = Style::stroke("#e6e6e6", 1.0);
@@ -547,7 +556,7 @@ impl Canvas {
         self.begin_group("axes");
         for (t, label) in x_ticks {
             let (px, _) = self.xf.apply(*t, 0.0);
-            if x_grid {
+            if x_grid == XGrid::Lines {
                 self.line_px((px, top), (px, bottom), &grid);
             }
             self.line_px((px, bottom), (px, bottom + 5.0), &tick);
@@ -774,7 +783,8 @@ impl LineChart {
         match &self.x_axis {
             XAxis::Categorical(labels) => {
                 let xt: Vec<(f64, String)> = labels.iter().enumerate().map(|(i, l)| (i as f64, l.clone())).collect();
-                c.axes_grid(&self.x_label, &self.y_label, &xt, &y_ticks, tick_decimals(ys), !self.bars);
+                let x_grid = if self.bars { XGrid::None } else { XGrid::Lines };
+                c.axes_grid(&self.x_label, &self.y_label, &xt, &y_ticks, tick_decimals(ys), x_grid);
             }
             XAxis::Numeric => {
                 let xs = nice_step(x_hi - x_lo, 8);

@@ -59,6 +59,7 @@ use crate::run::{PairedSummary, SeriesSummary, compare, summarize_series};
 use crate::svg::{LineChart, Marker, PALETTE, Series, XAxis, fixed};
 use crate::tree_config::Prepared;
 use naps_hypotheses::{Diagnostics, ScoreTerms, Scorer};
+pub use naps_scenario::fnv1a64;
 use naps_scenario::{Config, MissionSeed, sample_world};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -613,17 +614,6 @@ struct SeriesToml {
     marker: Option<String>,
     #[serde(default)]
     overrides: Table,
-}
-
-/// The 64-bit FNV-1a hash of `bytes`, as 16 lower-case hex digits (the
-/// same function as `Config::fingerprint`).
-pub fn fnv1a64(bytes: &[u8]) -> String {
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        hash ^= u64::from(*b);
-        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{hash:016x}")
 }
 
 /// The leaves of a TOML table as `(dotted path, value)`, in key order.

@@ -265,9 +265,7 @@ impl ParentBounds {
         let Some(b) = self.features.get(f) else { return false };
         let (ux, uy) = (b.u[0], b.u[1]);
         let rho = naps_geometry::Vec2::new(child.cos * ux + child.sin * uy, -child.sin * ux + child.cos * uy);
-        let moved = child.shift * b.sd_trace;
-        let reach = self.sqrt_k * (b.sd_max + (rho.norm() + moved) * child.sd_theta);
-        sector.distance_to(&rho) > (moved + reach) * (1.0 + 1e-9) + 1e-9
+        self.disc_misses(b, &rho, child.shift * b.sd_trace, child, sector)
     }
 
     /// As [`ParentBounds::certainly_out_of_view`], knowing the child's exact
@@ -281,8 +279,24 @@ impl ParentBounds {
         sector: &naps_geometry::Sector,
     ) -> bool {
         let Some(b) = self.features.get(f) else { return false };
-        let reach = self.sqrt_k * (b.sd_max + rho.norm() * child.sd_theta);
-        sector.distance_to(rho) > reach * (1.0 + 1e-9) + 1e-9
+        self.disc_misses(b, rho, 0.0, child, sector)
+    }
+
+    /// Whether the disc that holds the child's `k`-ellipse misses the
+    /// footprint: centred at `rho`, its radius is the mean's possible
+    /// displacement `moved` plus the ellipse's reach
+    /// `√k·(√λ_max(C_u) + (|ρ| + moved)·σ_θ⁺)`.
+    #[inline]
+    fn disc_misses(
+        &self,
+        b: &FeatureBound,
+        rho: &naps_geometry::Vec2,
+        moved: f64,
+        child: &ChildFrame,
+        sector: &naps_geometry::Sector,
+    ) -> bool {
+        let reach = self.sqrt_k * (b.sd_max + (rho.norm() + moved) * child.sd_theta);
+        sector.distance_to(rho) > (moved + reach) * (1.0 + 1e-9) + 1e-9
     }
 }
 
@@ -305,8 +319,7 @@ fn bhattacharyya_surely_below(diff: &naps_geometry::Vec3, c1: &Mat3, c2: &Mat3, 
     q_pos.max(q_theta) * (1.0 - 1e-9) > far
 }
 
-const BC_FIRST: &str = "robot covariance of a candidate (Bhattacharyya test)";
-const BC_SECOND: &str = "robot covariance of a survivor (Bhattacharyya test)";
+const BC_COVARIANCE: &str = "robot covariance (Bhattacharyya test)";
 
 /// The multi-hypothesis tree (see the crate docs).
 #[derive(Debug, Clone)]
@@ -753,7 +766,7 @@ impl HypothesisTree {
                 if bhattacharyya_surely_below(&diff, &plan.robot_cov, &k.robot_cov, far) {
                     continue;
                 }
-                let ld = own_log_det.get_or_insert_with(|| log_det_spd(&plan.robot_cov, BC_FIRST));
+                let ld = own_log_det.get_or_insert_with(|| log_det_spd(&plan.robot_cov, BC_COVARIANCE));
                 let bc = match (&*ld, k_log_det) {
                     (Ok(a), Ok(b)) => bhattacharyya_with_log_dets(&diff, &plan.robot_cov, *a, &k.robot_cov, *b),
                     (Err(e), _) | (_, Err(e)) => Err(e.clone()),
@@ -771,7 +784,7 @@ impl HypothesisTree {
                 diag.bhattacharyya_prunes += 1;
                 continue;
             }
-            let ld = own_log_det.unwrap_or_else(|| log_det_spd(&plan.robot_cov, BC_SECOND));
+            let ld = own_log_det.unwrap_or_else(|| log_det_spd(&plan.robot_cov, BC_COVARIANCE));
             kept.push((plan, ld));
             if kept.len() == cap {
                 break;

@@ -5,18 +5,13 @@
 //! panic, never a NaN score, never an asymmetric covariance.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+mod common;
+use common::{config, noise};
 use naps_geometry::sensor::observe;
-use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Sector, Vec2};
-use naps_hypotheses::{
-    Diagnostics, GridSettings, HypothesisTree, MatchCount, NiMethod, NiSettings, NiState, Scan, Scorer, TreeConfig,
-    TreeError,
-};
+use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Vec2};
+use naps_hypotheses::{Diagnostics, GridSettings, HypothesisTree, NiMethod, Scan, Scorer, TreeConfig, TreeError};
 use naps_negative_info::exact::Exact;
 use naps_negative_info::monte_carlo::MonteCarlo;
-
-fn noise() -> Mat2 {
-    Mat2::new(0.03f64.powi(2), 0.0, 0.0, 0.125f64.to_radians().powi(2))
-}
 
 fn methods() -> Vec<NiMethod> {
     vec![
@@ -30,29 +25,6 @@ fn methods() -> Vec<NiMethod> {
             max: Vec2::new(40.0, 40.0),
         }),
     ]
-}
-
-fn config(scorer: Scorer, method: NiMethod, measurement_noise: Mat2) -> TreeConfig {
-    TreeConfig {
-        scorer,
-        max_hypotheses: 30,
-        bhattacharyya_threshold: 0.729,
-        match_weight: 12.0,
-        gate_probability: 0.95,
-        min_score: -1e4,
-        match_count: MatchCount::APriori,
-        measurement_noise,
-        sector: Sector::new(20.0, std::f64::consts::FRAC_PI_8).unwrap(),
-        negative_info: NiSettings {
-            method,
-            prior_visibility: 0.9,
-            iir_gain: 0.1,
-            ellipse_probability: 0.95,
-            min_miss_probability: 1e-9,
-            evaluate_on: NiState::Posterior,
-        },
-        max_assignments: 4096,
-    }
 }
 
 /// Every (scorer, method) pair the tree supports.

@@ -2,41 +2,18 @@
 //! Bhattacharyya pruning, the ML hypothesis, and an unambiguous world.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+use common::noise;
 use naps_ekf::{Pairing, SlamState};
 use naps_geometry::sensor::observe;
 use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Sector, Vec2, chi2_quantile};
-use naps_hypotheses::{
-    Association, HypothesisTree, MatchCount, NiMethod, NiSettings, NiState, Scan, Scorer, TreeConfig,
-};
+use naps_hypotheses::{Association, HypothesisTree, NiMethod, Scan, Scorer, TreeConfig};
 use naps_negative_info::exact::Exact;
 use naps_negative_info::monte_carlo::MonteCarlo;
 use proptest::prelude::*;
 
-fn noise() -> Mat2 {
-    Mat2::new(0.03f64.powi(2), 0.0, 0.0, 0.125f64.to_radians().powi(2))
-}
-
 fn config(scorer: Scorer, method: NiMethod) -> TreeConfig {
-    TreeConfig {
-        scorer,
-        max_hypotheses: 30,
-        bhattacharyya_threshold: 0.729,
-        match_weight: 12.0,
-        gate_probability: 0.95,
-        min_score: -1e4,
-        match_count: MatchCount::APriori,
-        measurement_noise: noise(),
-        sector: Sector::new(20.0, std::f64::consts::FRAC_PI_8).unwrap(),
-        negative_info: NiSettings {
-            method,
-            prior_visibility: 0.9,
-            iir_gain: 0.1,
-            ellipse_probability: 0.95,
-            min_miss_probability: 1e-9,
-            evaluate_on: NiState::Posterior,
-        },
-        max_assignments: 4096,
-    }
+    common::config(scorer, method, noise())
 }
 
 fn exact() -> NiMethod {

@@ -785,15 +785,12 @@ impl Config {
     /// lines, without comments), as 16 lower-case hex digits. Equal
     /// configurations have equal fingerprints on every platform and run.
     pub fn fingerprint(&self) -> String {
-        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-        for key in self.keys() {
-            let line = format!("{}.{} = {}\n", key.table, key.key, format_value(&key.value));
-            for b in line.bytes() {
-                hash ^= u64::from(b);
-                hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
-            }
-        }
-        format!("{hash:016x}")
+        let lines: String = self
+            .keys()
+            .iter()
+            .map(|key| format!("{}.{} = {}\n", key.table, key.key, format_value(&key.value)))
+            .collect();
+        fnv1a64(lines.as_bytes())
     }
 
     /// The value at a dotted key path: `"world.visibility"`, a whole table
@@ -1055,4 +1052,13 @@ fn format_float(f: f64) -> String {
     } else {
         format!("{f:?}")
     }
+}
+
+/// The 64-bit FNV-1a hash of `bytes`, as 16 lower-case hex digits: the hash
+/// of [`Config::fingerprint`], and of the sweep files and run keys of
+/// `naps-experiment`.
+pub fn fnv1a64(bytes: &[u8]) -> String {
+    let hash =
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3));
+    format!("{hash:016x}")
 }

@@ -64,7 +64,7 @@ mod world;
 
 pub use config::{
     BASELINE_TOML, Config, ConfigKey, EstimatorConfig, MissionConfig, NegativeInfoConfig, NiMethod, NiState,
-    OPTIONAL_KEYS, OptionalKey, Plan, RobotConfig, SensorConfig, TABLES, WorldConfig,
+    OPTIONAL_KEYS, OptionalKey, Plan, RobotConfig, SensorConfig, TABLES, WorldConfig, fnv1a64,
 };
 pub use error::{ConfigError, Location};
 pub use rng::{MissionSeed, Purpose, poisson, standard_normal, uniform_index, uniform01};

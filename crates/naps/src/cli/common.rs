@@ -3,6 +3,7 @@
 
 use super::Failure;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use naps_experiment::sweep::Sweep;
 use naps_scenario::Config;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -72,26 +73,31 @@ pub(crate) fn interrupt_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
+/// A run as the output guard names it.
+fn describe_run(run_key: &str, n: &str, seed: &str, sweep_hash: &str) -> String {
+    format!("configuration hash {run_key}, n = {n}, seed = {seed}, sweep file hash {sweep_hash}")
+}
+
 /// Refuses to write over the results of another run. `manifest` is the JSON
 /// file of an earlier run in the output directory (`NAME.json`, or a shard's
-/// header); its `run_key` (the configuration hash of
-/// `naps_experiment::sweep::Sweep::run_key`) must equal `run_key`, unless
-/// `force`. No file there: nothing to mix, fine.
-pub(crate) fn guard_output(manifest: &Path, run_key: &str, now: &str, force: bool) -> Result<(), Failure> {
+/// header); its `run_key` must equal this run's [`Sweep::run_key`] for `n`
+/// missions, unless `force`. No file there: nothing to mix, fine.
+pub(crate) fn guard_output(manifest: &Path, sweep: &Sweep, n: u64, force: bool) -> Result<(), Failure> {
     let Ok(text) = std::fs::read_to_string(manifest) else { return Ok(()) };
+    let run_key = sweep.run_key(n);
     let old: serde_json::Value = serde_json::from_str(&text).unwrap_or(serde_json::Value::Null);
     let field = |k: &str| old.get(k).map_or_else(|| "?".to_string(), |v| v.to_string().trim_matches('"').to_string());
     let old_key = old.get("run_key").and_then(serde_json::Value::as_str);
-    if old_key == Some(run_key) {
+    if old_key == Some(run_key.as_str()) {
         return Ok(());
     }
-    let was = format!(
-        "configuration hash {}, n = {}, seed = {}, sweep file hash {}",
+    let was = describe_run(
         old_key.unwrap_or("none (written by an older naps)"),
-        field("n"),
-        field("seed"),
-        field("sweep_hash")
+        &field("n"),
+        &field("seed"),
+        &field("sweep_hash"),
     );
+    let now = describe_run(&run_key, &n.to_string(), &sweep.seed.to_string(), &sweep.hash);
     if force {
         eprintln!("--force: replacing the results in {} ({was}) with this run's ({now})", manifest.display());
         return Ok(());

@@ -93,10 +93,7 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         .map_err(|e| Failure::runtime(format!("cannot create '{}': {e}", args.out.display())))?;
     for (figure, shards) in &groups {
         let (sweep, n, outputs) = merge(shards).map_err(Failure::config)?;
-        let run_key = sweep.run_key(n);
-        let now =
-            format!("configuration hash {run_key}, n = {n}, seed = {}, sweep file hash {}", sweep.seed, sweep.hash);
-        guard_output(&args.out.join(format!("{figure}.json")), &run_key, &now, args.force)?;
+        guard_output(&args.out.join(format!("{figure}.json")), &sweep, n, args.force)?;
         let files = [
             (format!("{figure}.csv"), &outputs.summary_csv),
             (format!("{figure}.svg"), &outputs.svg),

@@ -125,14 +125,12 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         println!("missions {flights}");
         return Ok(());
     }
-    let run_key = sweep.run_key(n);
     let manifest = if shard.is_whole() {
         args.out.join(format!("{}.json", sweep.name))
     } else {
         args.out.join(format!("{}.json", sweep.shard_stem(shard)))
     };
-    let now = format!("configuration hash {run_key}, n = {n}, seed = {}, sweep file hash {}", sweep.seed, sweep.hash);
-    guard_output(&manifest, &run_key, &now, args.force)?;
+    guard_output(&manifest, &sweep, n, args.force)?;
     let stop = interrupt_flag();
     let points_dir = args.out.join(".points").join(&sweep.name);
     std::fs::create_dir_all(&points_dir)

@@ -1,0 +1,35 @@
+//! The tree configuration the tests start from (the Table 4.1 values at a
+//! π/8 half-angle), shared by `tests/tree.rs` and `tests/numerics.rs`.
+#![allow(clippy::unwrap_used, dead_code)]
+
+use naps_geometry::{Mat2, Sector};
+use naps_hypotheses::{MatchCount, NiMethod, NiSettings, NiState, Scorer, TreeConfig};
+
+/// The sonar's measurement noise `R` (σ_r 0.03 m, σ_b 0.125°).
+pub fn noise() -> Mat2 {
+    Mat2::new(0.03f64.powi(2), 0.0, 0.0, 0.125f64.to_radians().powi(2))
+}
+
+/// The test configuration for `scorer` and NI `method`, with noise `measurement_noise`.
+pub fn config(scorer: Scorer, method: NiMethod, measurement_noise: Mat2) -> TreeConfig {
+    TreeConfig {
+        scorer,
+        max_hypotheses: 30,
+        bhattacharyya_threshold: 0.729,
+        match_weight: 12.0,
+        gate_probability: 0.95,
+        min_score: -1e4,
+        match_count: MatchCount::APriori,
+        measurement_noise,
+        sector: Sector::new(20.0, std::f64::consts::FRAC_PI_8).unwrap(),
+        negative_info: NiSettings {
+            method,
+            prior_visibility: 0.9,
+            iir_gain: 0.1,
+            ellipse_probability: 0.95,
+            min_miss_probability: 1e-9,
+            evaluate_on: NiState::Posterior,
+        },
+        max_assignments: 4096,
+    }
+}
