@@ -682,6 +682,50 @@ impl SlamState {
         let o = self.check_feature(i)?;
         let f = Vec2::new(self.mean[o], self.mean[o + 1]);
         let (hr, hf) = sensor::observe_jacobians(robot, &f)?;
+        Ok(self.assemble_prediction(i, sensor::observe(robot, &f), hr, hf, r, prr))
+    }
+
+    /// As [`SlamState::predict_measurement_with`], for a sensor mounted at
+    /// `mount` in the robot frame: the sensor's pose is `s = x_r ⊕ mount`,
+    /// `ẑ = h(s, f)` and `∂h/∂x_r = ∂h/∂s · J₁(x_r, mount)` (pose compounding).
+    /// A swept footprint measures each feature from the sweep that saw it,
+    /// a pose behind the end of the step (docs/MODEL.md, "swept footprint").
+    /// The identity mount is exactly [`SlamState::predict_measurement_with`].
+    ///
+    /// # Errors
+    /// As [`SlamState::predict_measurement`], the range measured from the sensor.
+    #[inline]
+    pub fn predict_measurement_mounted(
+        &self,
+        i: usize,
+        r: &Mat2,
+        robot: &Pose2,
+        prr: &Mat3,
+        mount: &Pose2,
+    ) -> Result<PredictedMeasurement, EkfError> {
+        if *mount == Pose2::identity() {
+            return self.predict_measurement_with(i, r, robot, prr);
+        }
+        let o = self.check_feature(i)?;
+        let f = Vec2::new(self.mean[o], self.mean[o + 1]);
+        let sensor_pose = robot.compose(mount);
+        let (j1, _) = robot.compose_jacobians(mount);
+        let (hs, hf) = sensor::observe_jacobians(&sensor_pose, &f)?;
+        Ok(self.assemble_prediction(i, sensor::observe(&sensor_pose, &f), hs * j1, hf, r, prr))
+    }
+
+    /// `S = H_r P_rr H_rᵀ + H_r P_rf H_fᵀ + (·)ᵀ + H_f P_ff H_fᵀ + R`, symmetrised.
+    #[inline]
+    fn assemble_prediction(
+        &self,
+        i: usize,
+        z_hat: RangeBearing,
+        hr: Mat2x3,
+        hf: Mat2,
+        r: &Mat2,
+        prr: &Mat3,
+    ) -> PredictedMeasurement {
+        let o = feature_offset(i);
         let (c0, c1) = (self.cov.col_as_slice(o), self.cov.col_as_slice(o + 1));
         // P is symmetric: P[a, o+b] = column o+b at row a.
         let prf = Matrix3x2::new(c0[0], c1[0], c0[1], c1[1], c0[2], c1[2]);
@@ -689,7 +733,7 @@ impl SlamState {
         let hprf = hr * prf * hf.transpose();
         let s = hr * prr * hr.transpose() + hprf + hprf.transpose() + hf * pff * hf.transpose() + r;
         let s = (s + s.transpose()) * 0.5;
-        Ok(PredictedMeasurement { feature: i, z_hat: sensor::observe(robot, &f), h_robot: hr, h_feature: hf, s })
+        PredictedMeasurement { feature: i, z_hat, h_robot: hr, h_feature: hf, s }
     }
 
     /// The joint innovation of a set of pairings (distinct features) with
@@ -904,11 +948,29 @@ impl SlamState {
     /// # Errors
     /// [`EkfError::NonFinite`] for a non-finite measurement.
     pub fn augment(&mut self, z: &RangeBearing, r: &Mat2) -> Result<usize, EkfError> {
+        self.augment_mounted(z, r, &Pose2::identity())
+    }
+
+    /// As [`SlamState::augment`], for a measurement taken by a sensor mounted
+    /// at `mount` in the robot frame: `f = g(x_r ⊕ mount, z)`,
+    /// `G_r = ∂g/∂s · J₁(x_r, mount)`. The identity mount is [`SlamState::augment`].
+    ///
+    /// # Errors
+    /// [`EkfError::NonFinite`] for a non-finite measurement or mount.
+    pub fn augment_mounted(&mut self, z: &RangeBearing, r: &Mat2, mount: &Pose2) -> Result<usize, EkfError> {
         check_finite("measurement", &[z.range, z.bearing])?;
         check_finite("measurement covariance", r.as_slice())?;
+        check_finite("sensor mount", &[mount.x, mount.y, mount.theta])?;
         let robot = self.robot();
-        let f = sensor::inverse_observe(&robot, z);
-        let (gr, gz) = sensor::inverse_observe_jacobians(&robot, z);
+        let (f, gr, gz) = if *mount == Pose2::identity() {
+            let (gr, gz) = sensor::inverse_observe_jacobians(&robot, z);
+            (sensor::inverse_observe(&robot, z), gr, gz)
+        } else {
+            let sensor_pose = robot.compose(mount);
+            let (j1, _) = robot.compose_jacobians(mount);
+            let (gs, gz) = sensor::inverse_observe_jacobians(&sensor_pose, z);
+            (sensor::inverse_observe(&sensor_pose, z), gs * j1, gz)
+        };
         let n = self.dim();
         // P_f· = G_r P_r· for all existing columns (computed before growing).
         let cross: Vec<[f64; 2]> = (0..n)
