@@ -6,17 +6,24 @@
 //!    goal (the survey waypoint of this step, or the target's position in
 //!    the ML map), turn `φ` clamped to the maximum turn, advance `δ` clamped
 //!    to the maximum step (the seek step while seeking): `u = (δcosφ, δsinφ, φ)`.
-//! 2. **Truth** moves by `u + w`, `w ~ N(0, Q)`.
-//! 3. **Scan**: every true feature in the footprint of the true pose is
-//!    detected with probability `v`, measured with range–bearing noise;
-//!    clutter (if any) is added; detections are reported sorted by bearing.
-//! 4. **Tree step** with `u`, `Q` and the scan.
+//! 2. **Truth** moves by `u + w`, `w ~ N(0, Q(u))` (`Q` per step or per
+//!    metre and per turn: [`naps_scenario::RobotConfig::odometry_cov`]).
+//! 3. **Scan**: the footprint is `k` sweeps of the sector along the step
+//!    ([`naps_geometry::Footprint::along_step`], `k = 1`: the end pose);
+//!    every true feature in it is detected with probability `v` — once per
+//!    measurement — and measured from the last sweep that saw it, with
+//!    range–bearing noise; clutter (if any) is added in the end-of-step
+//!    sector; detections are reported by sweep, then by bearing.
+//! 4. **Tree step** with `u`, `Q(u)` and the scan.
 //! 5. **Phase**: the survey ends after its last waypoint (or, for
 //!    `greedy_if_see_target`, as soon as the ML hypothesis matches a
 //!    detection to the target); seeking ends when the ML hypothesis puts the
 //!    robot within the arrival radius of the target, or after the seek budget.
 //!
 //! Success: the true robot within `success_radius` of the true target.
+//!
+//! [`Flight`] is that loop one step at a time — the simulator ([`fly`]), the
+//! benches and a replay of recorded data drive the same code.
 //!
 //! ## Paired draws
 //!
@@ -29,8 +36,10 @@
 
 use crate::tree_config::Prepared;
 use naps_geometry::sensor::observe;
-use naps_geometry::{Mat3, Pose2, RangeBearing, Vec2, wrap_angle};
-use naps_hypotheses::{Association, Diagnostics, FeatureOrigin, Hypothesis, HypothesisTree, Scan, ScoreTerms, Scorer};
+use naps_geometry::{Footprint, Mat3, Pose2, RangeBearing, Vec2, wrap_angle};
+use naps_hypotheses::{
+    Association, Diagnostics, FeatureOrigin, Hypothesis, HypothesisTree, Scan, ScoreTerms, Scorer, StepReport,
+};
 use naps_scenario::rng::{MissionSeed, Purpose, poisson, standard_normal, uniform01};
 use naps_scenario::{Plan, World, sample_world};
 use serde::Serialize;
@@ -81,6 +90,14 @@ pub struct MissionRecord {
     pub ml_terms: ScoreTerms,
     /// Detections seen in all.
     pub detections: u32,
+    /// Detections seen while surveying (before the seek phase).
+    pub survey_detections: u32,
+    /// Detections seen while seeking the target.
+    pub seek_detections: u32,
+    /// Steps flown while surveying.
+    pub survey_steps: u32,
+    /// Survey steps with at least one detection: a blind survey shows here.
+    pub survey_steps_seeing: u32,
     /// The tree's counters over the whole mission.
     pub diagnostics: Diagnostics,
 }
@@ -185,36 +202,58 @@ struct Streams {
     clutter: rand_pcg::Pcg64,
 }
 
-/// The sensor simulation: what the true robot detects at `pose`.
-fn simulate_scan(prep: &Prepared, world: &World, pose: &Pose2, streams: &mut Streams) -> (Scan, Vec<Option<usize>>) {
+/// The sensor simulation: what the true robot at `pose` (end of the step)
+/// detects over `footprint`; returns the scan and each detection's true source.
+fn simulate_scan(
+    prep: &Prepared,
+    world: &World,
+    pose: &Pose2,
+    footprint: &Footprint,
+    streams: &mut Streams,
+) -> (Scan, Vec<Option<usize>>) {
     let cfg = &prep.config;
-    let sector = prep.sector;
+    let sector = footprint.sector();
     let sigma_r = cfg.sensor.sigma_range;
+    let per_metre = cfg.sensor.sigma_range_per_metre;
     let sigma_b = cfg.sensor.sigma_bearing_deg.to_radians();
-    let mut found: Vec<(RangeBearing, Option<usize>)> = Vec::new();
+    let last = footprint.apexes().len() - 1;
+    let mut found: Vec<(usize, RangeBearing, Option<usize>)> = Vec::new();
     for (k, f) in world.true_features.iter().enumerate() {
         // Fixed draws per feature and step, whether in view or not (pairing).
         let u = uniform01(&mut streams.detection);
         let nr = standard_normal(&mut streams.noise);
         let nb = standard_normal(&mut streams.noise);
-        if sector.contains(pose, f) && u < cfg.world.visibility {
-            let z = observe(pose, f);
-            let z = RangeBearing::new((z.range + sigma_r * nr).abs(), wrap_angle(z.bearing + sigma_b * nb));
-            found.push((z, Some(k)));
+        if u >= cfg.world.visibility {
+            continue;
         }
+        let Some(sweep) = footprint.sweep_containing(&pose.to_local(f)) else { continue };
+        let z = if sweep == last && footprint.as_single().is_some() {
+            observe(pose, f)
+        } else {
+            observe(&pose.compose(&footprint.mount(sweep)), f)
+        };
+        let sr = if per_metre == 0.0 { sigma_r } else { sigma_r.hypot(per_metre * z.range) };
+        let z = RangeBearing::new((z.range + sr * nr).abs(), wrap_angle(z.bearing + sigma_b * nb));
+        found.push((sweep, z, Some(k)));
     }
     if cfg.world.clutter_rate > 0.0 {
         let count = poisson(&mut streams.clutter, cfg.world.clutter_rate);
         for _ in 0..count {
-            // Uniform over the sector's area: r = R·√u₁, b uniform in [−α, α].
+            // Uniform over the end-of-step sector's area: r = R·√u₁, b uniform in [−α, α].
             let r = sector.range() * uniform01(&mut streams.clutter).sqrt();
             let b = sector.half_angle() * (2.0 * uniform01(&mut streams.clutter) - 1.0);
-            found.push((RangeBearing::new(r, b), None));
+            found.push((last, RangeBearing::new(r, b), None));
         }
     }
-    found.sort_by(|a, b| a.0.bearing.total_cmp(&b.0.bearing).then(a.0.range.total_cmp(&b.0.range)));
-    let sources = found.iter().map(|(_, s)| *s).collect();
-    (Scan { measurements: found.into_iter().map(|(z, _)| z).collect() }, sources)
+    found.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.bearing.total_cmp(&b.1.bearing)).then(a.1.range.total_cmp(&b.1.range)));
+    let sources = found.iter().map(|(_, _, s)| *s).collect();
+    let measurements = found.iter().map(|(_, z, _)| *z).collect();
+    let scan = if footprint.as_single().is_some() {
+        Scan::new(measurements)
+    } else {
+        Scan::swept(measurements, *footprint, found.iter().map(|(s, _, _)| *s).collect())
+    };
+    (scan, sources)
 }
 
 /// The control that steers from the ML pose toward `goal`.
@@ -278,6 +317,263 @@ fn is_true_history(h: &Hypothesis, truth: &[(u32, Vec<Option<usize>>)]) -> bool 
     judge(h, truth, Judgement::Exact)
 }
 
+/// What one step of a [`Flight`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlightStep {
+    /// The step number (1-based).
+    pub step: u32,
+    /// The commanded displacement `u` (from the ML hypothesis).
+    pub control: Pose2,
+    /// Its odometry covariance `Q(u)` (m², m², rad²).
+    pub odometry_cov: Mat3,
+    /// The true pose after the move.
+    pub true_pose: Pose2,
+    /// The measurement given to the tree.
+    pub scan: Scan,
+    /// The true source of each detection (`None` = clutter).
+    pub sources: Vec<Option<usize>>,
+    /// Whether the robot was seeking during this step.
+    pub seeking: bool,
+    /// What the tree did.
+    pub report: StepReport,
+}
+
+/// One mission in flight, advanced a step at a time by [`Flight::step`]:
+/// the loop of the module docs, owned by the caller.
+pub struct Flight<'a> {
+    prep: &'a Prepared,
+    world: &'a World,
+    seed: MissionSeed,
+    scorer: Scorer,
+    tree: HypothesisTree,
+    streams: Streams,
+    truth_pose: Pose2,
+    truth: Vec<(u32, Vec<Option<usize>>)>,
+    seeking: bool,
+    survey_index: usize,
+    seek_steps: u32,
+    max_h: usize,
+    detections: [u32; 2],
+    survey_steps: [u32; 2],
+    ending: Option<Ending>,
+    step: u32,
+}
+
+impl<'a> Flight<'a> {
+    /// A mission on `world` with `scorer`, before its first step.
+    ///
+    /// # Errors
+    /// [`crate::ExperimentError`] when the tree cannot be built.
+    pub fn new(
+        prep: &'a Prepared,
+        world: &'a World,
+        seed: &MissionSeed,
+        scorer: Scorer,
+    ) -> Result<Self, crate::ExperimentError> {
+        let tree =
+            HypothesisTree::new(prep.tree_config(scorer), world.nominal_start, &world.initial_cov, &world.prior_map)?;
+        Ok(Flight {
+            prep,
+            world,
+            seed: *seed,
+            scorer,
+            tree,
+            streams: Streams {
+                odometry: seed.stream(Purpose::Odometry),
+                detection: seed.stream(Purpose::Detection),
+                noise: seed.stream(Purpose::MeasurementNoise),
+                clutter: seed.stream(Purpose::Clutter),
+            },
+            truth_pose: world.true_start,
+            truth: Vec::new(),
+            seeking: matches!(prep.config.mission.plan, Plan::DirectGreedy),
+            survey_index: 0,
+            seek_steps: 0,
+            max_h: 1,
+            detections: [0; 2],
+            survey_steps: [0; 2],
+            ending: None,
+            step: 0,
+        })
+    }
+
+    /// The tree.
+    pub fn tree(&self) -> &HypothesisTree {
+        &self.tree
+    }
+
+    /// The true robot pose.
+    pub fn true_pose(&self) -> Pose2 {
+        self.truth_pose
+    }
+
+    /// How the mission ended, once it has.
+    pub fn ending(&self) -> Option<Ending> {
+        self.ending
+    }
+
+    /// Whether `h`'s association history is the true one so far.
+    pub fn is_true_history(&self, h: &Hypothesis) -> bool {
+        is_true_history(h, &self.truth)
+    }
+
+    /// One step; `None` once the mission has ended (arrival, budget, or an
+    /// extinct tree).
+    ///
+    /// # Errors
+    /// [`crate::ExperimentError`] for a tree failure other than extinction.
+    pub fn step(&mut self) -> Result<Option<FlightStep>, crate::ExperimentError> {
+        if self.ending.is_some() {
+            return Ok(None);
+        }
+        let cfg = &self.prep.config;
+        // 1. Control from the ML hypothesis.
+        let ml = self.tree.ml();
+        let ml_pose = ml.robot();
+        let seeking = self.seeking;
+        let (goal, max_step) = if seeking {
+            let Some(t) = ml.feature_position(self.world.target) else {
+                self.ending = Some(Ending::Budget);
+                return Ok(None);
+            };
+            if (t - ml_pose.position()).norm() <= cfg.mission.arrive_radius {
+                self.ending = Some(Ending::Arrived);
+                return Ok(None);
+            }
+            if self.seek_steps as usize >= cfg.mission.seek_max_steps {
+                self.ending = Some(Ending::Budget);
+                return Ok(None);
+            }
+            self.seek_steps += 1;
+            (t, cfg.mission.seek_max_step)
+        } else {
+            (self.world.survey[self.survey_index], cfg.robot.max_step)
+        };
+        let u = steer(&ml_pose, &goal, cfg.robot.max_turn(), max_step);
+        let advance = u.x.hypot(u.y);
+        let q = cfg.robot.odometry_cov(u.theta, advance);
+        // 2. Truth moves by u + w.
+        let odometry = &mut self.streams.odometry;
+        let w = [
+            q[(0, 0)].sqrt() * standard_normal(odometry),
+            q[(1, 1)].sqrt() * standard_normal(odometry),
+            q[(2, 2)].sqrt() * standard_normal(odometry),
+        ];
+        self.truth_pose = self.truth_pose.compose(&Pose2::new(u.x + w[0], u.y + w[1], u.theta + w[2]));
+        self.step += 1;
+        let step = self.step;
+        // 3. Scan over the swept footprint.
+        let footprint = Footprint::along_step(self.prep.sector, advance, cfg.sensor.sweeps);
+        let (scan, sources) = simulate_scan(self.prep, self.world, &self.truth_pose, &footprint, &mut self.streams);
+        let seen = scan.measurements.len() as u32;
+        self.detections[usize::from(seeking)] += seen;
+        if !seeking {
+            self.survey_steps[0] += 1;
+            self.survey_steps[1] += u32::from(seen > 0);
+        }
+        // 4. Tree step.
+        let report = match self.tree.step(&u, &q, &scan) {
+            Ok(report) => report,
+            Err(naps_hypotheses::TreeError::Extinct { .. }) => {
+                self.ending = Some(Ending::Extinct);
+                return Ok(None);
+            }
+            Err(e) => return Err(e.into()),
+        };
+        if !scan.measurements.is_empty() {
+            self.truth.push((step, sources.clone()));
+        }
+        self.max_h = self.max_h.max(self.tree.hypotheses().len());
+        // 5. Phase.
+        if !self.seeking {
+            let target = self.world.target;
+            let sees_target =
+                self.tree.ml().associations_at(step).is_some_and(|a| a.contains(&Association::Matched(target)));
+            self.survey_index += 1;
+            if self.survey_index >= self.world.survey.len()
+                || (matches!(cfg.mission.plan, Plan::GreedyIfSeeTarget) && sees_target)
+            {
+                self.seeking = true;
+            }
+        }
+        Ok(Some(FlightStep {
+            step,
+            control: u,
+            odometry_cov: q,
+            true_pose: self.truth_pose,
+            scan,
+            sources,
+            seeking,
+            report,
+        }))
+    }
+
+    /// The outcome (call after [`Flight::step`] returned `None`; before, it
+    /// is the outcome as if the mission ended now, its ending `Budget`).
+    pub fn record(&self) -> MissionRecord {
+        let cfg = &self.prep.config;
+        let tree = &self.tree;
+        let target = self.world.target;
+        let final_distance = (self.truth_pose.position() - self.world.true_features[target]).norm();
+        let true_rank = tree.hypotheses().iter().position(|h| is_true_history(h, &self.truth));
+        MissionRecord {
+            mission: self.seed.mission,
+            scorer: self.scorer,
+            success: final_distance <= cfg.mission.success_radius,
+            final_distance,
+            steps: self.step,
+            seek_steps: self.seek_steps,
+            ending: self.ending.unwrap_or(Ending::Budget),
+            max_hypotheses: self.max_h,
+            final_hypotheses: tree.hypotheses().len(),
+            true_hypothesis_survived: true_rank.is_some(),
+            true_hypothesis_rank: true_rank,
+            consistent_hypothesis_rank: tree
+                .hypotheses()
+                .iter()
+                .position(|h| judge(h, &self.truth, Judgement::Consistent)),
+            ml_terms: *tree.ml().total(),
+            detections: self.detections[0] + self.detections[1],
+            survey_detections: self.detections[0],
+            seek_detections: self.detections[1],
+            survey_steps: self.survey_steps[0],
+            survey_steps_seeing: self.survey_steps[1],
+            diagnostics: *tree.diagnostics(),
+        }
+    }
+
+    /// The trace entry of the step just flown.
+    fn trace_step(&self, s: &FlightStep) -> TraceStep {
+        let ml = self.tree.ml();
+        let footprint = s.scan.footprint;
+        TraceStep {
+            step: s.step,
+            true_pose: s.true_pose,
+            ml_pose: ml.robot(),
+            ml_cov: mat3_row_major(&ml.robot_cov()),
+            detections: s
+                .scan
+                .measurements
+                .iter()
+                .zip(&s.sources)
+                .enumerate()
+                .map(|(j, (z, src))| {
+                    let sensor = match (footprint, s.scan.sweeps.get(j)) {
+                        (Some(f), Some(&i)) => s.true_pose.compose(&f.mount(i)),
+                        _ => s.true_pose,
+                    };
+                    let p = naps_geometry::sensor::inverse_observe(&sensor, z);
+                    TraceDetection { z: *z, world: [p[0], p[1]], source: *src }
+                })
+                .collect(),
+            seeking: s.seeking,
+            hypotheses: self.tree.hypotheses().len(),
+            ml_associations: ml.associations_at(s.step).map(<[Association]>::to_vec).unwrap_or_default(),
+            true_rank: self.tree.hypotheses().iter().position(|h| is_true_history(h, &self.truth)),
+        }
+    }
+}
+
 /// Flies one mission on `world` with `scorer`; `trace` asks for a replay.
 ///
 /// # Errors
@@ -290,138 +586,27 @@ pub fn fly(
     scorer: Scorer,
     trace: bool,
 ) -> Result<(MissionRecord, Option<Trace>), crate::ExperimentError> {
-    let cfg = &prep.config;
-    let tree_config = prep.tree_config(scorer);
-    let mut tree = HypothesisTree::new(tree_config, world.nominal_start, &world.initial_cov, &world.prior_map)?;
-    let mut streams = Streams {
-        odometry: seed.stream(Purpose::Odometry),
-        detection: seed.stream(Purpose::Detection),
-        noise: seed.stream(Purpose::MeasurementNoise),
-        clutter: seed.stream(Purpose::Clutter),
-    };
-    let q = cfg.robot.odometry_cov();
-    let q_sigma = [q[(0, 0)].sqrt(), q[(1, 1)].sqrt(), q[(2, 2)].sqrt()];
-    let max_turn = cfg.robot.max_turn();
-    let target = world.target;
-    let mut truth_pose = world.true_start;
-    let mut truth: Vec<(u32, Vec<Option<usize>>)> = Vec::new();
+    let mut flight = Flight::new(prep, world, seed, scorer)?;
     let mut steps_trace = Vec::new();
-    let mut seeking = matches!(cfg.mission.plan, Plan::DirectGreedy);
-    let mut survey_index = 0usize;
-    let mut seek_steps = 0u32;
-    let mut max_h = 1usize;
-    let mut detections = 0u32;
-    let mut ending = Ending::Budget;
-    let mut step = 0u32;
-    loop {
-        // 1. Control from the ML hypothesis.
-        let ml = tree.ml();
-        let ml_pose = ml.robot();
-        let (goal, max_step) = if seeking {
-            let Some(t) = ml.feature_position(target) else { break };
-            if (t - ml_pose.position()).norm() <= cfg.mission.arrive_radius {
-                ending = Ending::Arrived;
-                break;
-            }
-            if seek_steps as usize >= cfg.mission.seek_max_steps {
-                ending = Ending::Budget;
-                break;
-            }
-            seek_steps += 1;
-            (t, cfg.mission.seek_max_step)
-        } else {
-            (world.survey[survey_index], cfg.robot.max_step)
-        };
-        let u = steer(&ml_pose, &goal, max_turn, max_step);
-        // 2. Truth moves by u + w.
-        let w = [
-            q_sigma[0] * standard_normal(&mut streams.odometry),
-            q_sigma[1] * standard_normal(&mut streams.odometry),
-            q_sigma[2] * standard_normal(&mut streams.odometry),
-        ];
-        truth_pose = truth_pose.compose(&Pose2::new(u.x + w[0], u.y + w[1], u.theta + w[2]));
-        step += 1;
-        // 3. Scan.
-        let (scan, sources) = simulate_scan(prep, world, &truth_pose, &mut streams);
-        detections += scan.measurements.len() as u32;
-        // 4. Tree step.
-        match tree.step(&u, &q, &scan) {
-            Ok(_) => {}
-            Err(naps_hypotheses::TreeError::Extinct { .. }) => {
-                ending = Ending::Extinct;
-                break;
-            }
-            Err(e) => return Err(e.into()),
-        }
-        if !scan.measurements.is_empty() {
-            truth.push((step, sources.clone()));
-        }
-        max_h = max_h.max(tree.hypotheses().len());
-        // 5. Phase.
-        if !seeking {
-            let sees_target =
-                tree.ml().associations_at(step).is_some_and(|a| a.contains(&Association::Matched(target)));
-            survey_index += 1;
-            if survey_index >= world.survey.len()
-                || (matches!(cfg.mission.plan, Plan::GreedyIfSeeTarget) && sees_target)
-            {
-                seeking = true;
-            }
-        }
+    while let Some(s) = flight.step()? {
         if trace {
-            let ml = tree.ml();
-            steps_trace.push(TraceStep {
-                step,
-                true_pose: truth_pose,
-                ml_pose: ml.robot(),
-                ml_cov: mat3_row_major(&ml.robot_cov()),
-                detections: scan
-                    .measurements
-                    .iter()
-                    .zip(&sources)
-                    .map(|(z, s)| {
-                        let p = naps_geometry::sensor::inverse_observe(&truth_pose, z);
-                        TraceDetection { z: *z, world: [p[0], p[1]], source: *s }
-                    })
-                    .collect(),
-                seeking,
-                hypotheses: tree.hypotheses().len(),
-                ml_associations: ml.associations_at(step).map(<[Association]>::to_vec).unwrap_or_default(),
-                true_rank: tree.hypotheses().iter().position(|h| is_true_history(h, &truth)),
-            });
+            steps_trace.push(flight.trace_step(&s));
         }
     }
-    let final_distance = (truth_pose.position() - world.true_features[target]).norm();
-    let true_rank = tree.hypotheses().iter().position(|h| is_true_history(h, &truth));
-    let record = MissionRecord {
-        mission: seed.mission,
-        scorer,
-        success: final_distance <= cfg.mission.success_radius,
-        final_distance,
-        steps: step,
-        seek_steps,
-        ending,
-        max_hypotheses: max_h,
-        final_hypotheses: tree.hypotheses().len(),
-        true_hypothesis_survived: true_rank.is_some(),
-        true_hypothesis_rank: true_rank,
-        consistent_hypothesis_rank: tree.hypotheses().iter().position(|h| judge(h, &truth, Judgement::Consistent)),
-        ml_terms: *tree.ml().total(),
-        detections,
-        diagnostics: *tree.diagnostics(),
-    };
+    let record = flight.record();
     let trace = trace.then(|| Trace {
         record: record.clone(),
         world: TraceWorld {
             prior_means: world.prior_map.iter().map(|g| [g.mean[0], g.mean[1]]).collect(),
             true_features: world.true_features.iter().map(|f| [f[0], f[1]]).collect(),
-            target,
+            target: world.target,
             true_start: world.true_start,
             nominal_start: world.nominal_start,
             survey: world.survey.iter().map(|p| [p[0], p[1]]).collect(),
         },
         steps: steps_trace,
-        final_hypotheses: tree
+        final_hypotheses: flight
+            .tree
             .hypotheses()
             .iter()
             .enumerate()
@@ -431,7 +616,7 @@ pub fn fly(
                 cov: mat3_row_major(&h.robot_cov()),
                 score: h.rank_score(),
                 terms: *h.total(),
-                is_true: is_true_history(h, &truth),
+                is_true: flight.is_true_history(h),
             })
             .collect(),
     });

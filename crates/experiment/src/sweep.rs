@@ -93,7 +93,7 @@ pub const PLOT_WIDTH: f64 = 720.0;
 pub const PLOT_HEIGHT: f64 = 480.0;
 
 /// The columns of the per-mission CSV (`fig4-4.missions.csv`), in order.
-pub const MISSION_COLUMNS: [&str; 30] = [
+pub const MISSION_COLUMNS: [&str; 34] = [
     "point",
     "x",
     "series",
@@ -124,6 +124,10 @@ pub const MISSION_COLUMNS: [&str; 30] = [
     "bhattacharyya_failures",
     "cap_prunes",
     "update_failures",
+    "survey_detections",
+    "seek_detections",
+    "survey_steps",
+    "survey_steps_seeing",
 ];
 
 /// The columns of the summary CSV (`fig4-4.csv`), in order.
@@ -727,6 +731,10 @@ impl MissionRow {
             bhattacharyya_failures.to_string(),
             cap_prunes.to_string(),
             update_failures.to_string(),
+            r.survey_detections.to_string(),
+            r.seek_detections.to_string(),
+            r.survey_steps.to_string(),
+            r.survey_steps_seeing.to_string(),
         ]
     }
 
@@ -808,6 +816,10 @@ pub fn parse_missions_csv(text: &str, origin: &str) -> Result<Vec<MissionRow>, S
             true_hypothesis_rank: rank(13)?,
             consistent_hypothesis_rank: rank(14)?,
             detections: num!(15, u32),
+            survey_detections: num!(30, u32),
+            seek_detections: num!(31, u32),
+            survey_steps: num!(32, u32),
+            survey_steps_seeing: num!(33, u32),
             ml_terms: ScoreTerms { mahalanobis: num!(16, f64), matches: num!(17, u32), negative: num!(18, f64) },
             diagnostics: Diagnostics {
                 children: num!(19, u64),
@@ -1609,6 +1621,10 @@ fn placeholder() -> MissionRecord {
         consistent_hypothesis_rank: None,
         ml_terms: ScoreTerms::default(),
         detections: 0,
+        survey_detections: 0,
+        seek_detections: 0,
+        survey_steps: 0,
+        survey_steps_seeing: 0,
         diagnostics: Diagnostics::default(),
     }
 }

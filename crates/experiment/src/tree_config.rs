@@ -1,7 +1,9 @@
 //! From a scenario configuration to the tree's configuration, once per run.
 
 use naps_geometry::Sector;
-use naps_hypotheses::{GridSettings, MatchCount, NiMethod, NiSettings, NiState, Scorer, TreeConfig};
+use naps_hypotheses::{
+    DistanceScale, GridSettings, MatchCount, MatchReward, NiMethod, NiSettings, NiState, Scorer, TreeConfig,
+};
 use naps_negative_info::exact::Exact;
 use naps_negative_info::monte_carlo::MonteCarlo;
 use naps_scenario::{Config, field_bounds};
@@ -29,9 +31,9 @@ impl Prepared {
         let sector = config.sensor.sector()?;
         let ni = &config.negative_info;
         let method = match ni.method {
-            naps_scenario::NiMethod::Exact => NiMethod::Exact(Exact::new(ni.exact_tolerance)?),
+            naps_scenario::NiMethod::Exact => NiMethod::exact(Exact::new(ni.exact_tolerance)?),
             naps_scenario::NiMethod::MonteCarlo => {
-                NiMethod::MonteCarlo(MonteCarlo::new(ni.mc_points, ni.mc_seed, ni.ellipse_probability)?)
+                NiMethod::monte_carlo(MonteCarlo::new(ni.mc_points, ni.mc_seed, ni.ellipse_probability)?)
             }
             naps_scenario::NiMethod::Grid => {
                 let (min, max) = field_bounds(&config);
@@ -66,6 +68,15 @@ impl Prepared {
                 },
             },
             max_assignments: config.estimator.max_assignments,
+            distance: match config.estimator.distance {
+                naps_scenario::Distance::Squared => DistanceScale::Squared,
+                naps_scenario::Distance::HalfSquared => DistanceScale::HalfSquared,
+            },
+            match_reward: match config.estimator.match_reward {
+                naps_scenario::MatchReward::PerMatch => MatchReward::PerMatch,
+                naps_scenario::MatchReward::PerFeature => MatchReward::PerFeature,
+            },
+            range_noise_per_metre: config.sensor.sigma_range_per_metre,
         };
         Ok(Self { config, sector, template })
     }

@@ -10,8 +10,8 @@ use naps_experiment::mission::{Trace, fly};
 use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::Scorer;
 use naps_scenario::{
-    Config, ConfigError, EstimatorConfig, MissionConfig, MissionSeed, NegativeInfoConfig, NiMethod, NiState, Plan,
-    RobotConfig, SensorConfig, WorldConfig, sample_world, survey_length,
+    Config, ConfigError, Distance, EstimatorConfig, MatchReward, MissionConfig, MissionSeed, NegativeInfoConfig,
+    NiMethod, NiState, OdometryModel, Plan, RobotConfig, SensorConfig, WorldConfig, sample_world, survey_length,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as ProptestConfig, RngSeed};
@@ -85,9 +85,14 @@ prop_compose! {
         odometry in [sigma(2.0), sigma(2.0), sigma(30.0)],
         initial in [sigma(200.0), sigma(200.0), sigma(180.0)],
         scale in or_hostile(prop_oneof![Just(0.0), log_uniform(0.01, 5.0)]),
+        per_distance in any::<bool>(),
+        per_metre in [sigma(0.5), sigma(0.5), sigma(20.0)],
+        per_turn in [sigma(0.5), sigma(0.5), sigma(20.0)],
     ) -> RobotConfig {
-        RobotConfig { max_step, max_turn_deg: max_turn, odometry_sigma: odometry, initial_sigma: initial,
-            initial_sigma_scale: scale }
+        RobotConfig { max_step, max_turn_deg: max_turn,
+            odometry_model: if per_distance { OdometryModel::PerDistance } else { OdometryModel::PerStep },
+            odometry_sigma: odometry, odometry_sigma_per_metre: per_metre, odometry_sigma_per_turn: per_turn,
+            initial_sigma: initial, initial_sigma_scale: scale }
     }
 }
 
@@ -101,8 +106,11 @@ prop_compose! {
         ]),
         sigma_range in length(1e-6, 5.0),
         sigma_bearing in length(1e-5, 20.0),
+        per_metre in prop_oneof![3 => Just(0.0), 1 => sigma(0.2)],
+        sweeps in prop_oneof![10 => 1usize..=6, 1 => Just(16usize), 1 => Just(0usize), 1 => Just(17usize)],
     ) -> SensorConfig {
-        SensorConfig { range, half_angle_deg: half_angle, sigma_range, sigma_bearing_deg: sigma_bearing }
+        SensorConfig { range, half_angle_deg: half_angle, sigma_range, sigma_range_per_metre: per_metre,
+            sigma_bearing_deg: sigma_bearing, sweeps }
     }
 }
 
@@ -115,10 +123,14 @@ prop_compose! {
         min_score in or_hostile(prop_oneof![4 => Just(-1e4), 1 => log_uniform(1e-3, 1e9).prop_map(|x| -x)]),
         created in any::<bool>(),
         assignments in prop_oneof![20 => 1usize..=64, 1 => Just(0usize)],
+        squared in any::<bool>(),
+        per_feature in any::<bool>(),
     ) -> EstimatorConfig {
         EstimatorConfig { max_hypotheses: h, bhattacharyya_threshold: chi_b, match_weight: lambda,
             gate_probability: gate, min_score, count_created_matches: created,
-            max_assignments: assignments }
+            max_assignments: assignments,
+            distance: if squared { Distance::Squared } else { Distance::HalfSquared },
+            match_reward: if per_feature { MatchReward::PerFeature } else { MatchReward::PerMatch } }
     }
 }
 
@@ -152,9 +164,10 @@ prop_compose! {
         seek_steps in 0usize..=15,
         arrive in length(1e-4, 20.0),
         success in length(1e-4, 20.0),
+        survey_offset in prop_oneof![3 => Just(0.0), 1 => -1.0..1.0f64],
     ) -> MissionConfig {
-        MissionConfig { plan, waypoint_spacing: 3.0, survey_overshoot: overshoot, seek_max_step: seek_step,
-            seek_max_steps: seek_steps, arrive_radius: arrive, success_radius: success }
+        MissionConfig { plan, waypoint_spacing: 3.0, survey_overshoot: overshoot, survey_offset,
+            seek_max_step: seek_step, seek_max_steps: seek_steps, arrive_radius: arrive, success_radius: success }
     }
 }
 

@@ -14,7 +14,8 @@
 //! | inverse measurement `f = g(x_r, z)` and `∂g/∂x_r`, `∂g/∂z` | [`sensor::inverse_observe`], [`sensor::inverse_observe_jacobians`] |
 //! | feature relative to the sensor `ρ = Rᵀ(θ)(f − t)` (the density `p_h(f)` of SPEC §7 lives in this frame) | [`sensor::relative_position`], [`sensor::relative_position_jacobians`] |
 //! | sonar footprint `s_t`: a sector of range `R` and half-angle `α` | [`sensor::Sector`] |
-//! | "does the swept area meet the 95 % ellipse" [3.3.2] | [`sensor::Sector::ellipse_meets`] |
+//! | the area sensed during one measurement: the union of `k` sweeps' sectors along a step [3.3.1] | [`footprint::Footprint`] |
+//! | "does the swept area meet the 95 % ellipse" [3.3.2] | [`sensor::Sector::ellipse_meets`], [`footprint::Footprint::ellipse_meets`] |
 //! | 95 % ellipse of a 2-D Gaussian, Mahalanobis distance | [`gaussian::Gaussian2`] |
 //! | Bhattacharyya coefficient of two pose Gaussians (angle-aware) [4.1.2] | [`gaussian::bhattacharyya_coefficient_pose`] |
 //! | χ² quantiles for the gates | [`gaussian::chi2_quantile`] |
@@ -32,10 +33,12 @@
 //! bad numbers.
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
+pub mod footprint;
 pub mod gaussian;
 mod pose;
 pub mod sensor;
 
+pub use footprint::Footprint;
 pub use gaussian::{Ellipse, Gaussian2, bhattacharyya_coefficient, bhattacharyya_coefficient_pose, chi2_quantile};
 pub use pose::{Pose2, pose_difference, wrap_angle};
 pub use sensor::{RangeBearing, Sector};

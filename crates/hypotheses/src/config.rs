@@ -1,11 +1,13 @@
 //! The tree's configuration: which scorer, the gates, the pruning, the NI method.
 
 use naps_geometry::{Mat2, Sector, Vec2};
+use naps_negative_info::FootprintProbability;
 use naps_negative_info::exact::Exact;
 use naps_negative_info::monte_carlo::MonteCarlo;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
+use std::sync::Arc;
 
 /// How hypotheses are ranked [SPEC §1, §6].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -47,6 +49,20 @@ impl Scorer {
             Scorer::Naps => total.naps(match_weight),
             Scorer::Ums => total.positive(match_weight) + last.negative,
         }
+    }
+}
+
+impl TreeConfig {
+    /// `R` for a measurement at `range` metres (see [`TreeConfig::range_noise_per_metre`]).
+    #[inline]
+    pub fn noise_at(&self, range: f64) -> Mat2 {
+        let c = self.range_noise_per_metre;
+        if c == 0.0 {
+            return self.measurement_noise;
+        }
+        let mut r = self.measurement_noise;
+        r[(0, 0)] += (c * range) * (c * range);
+        r
     }
 }
 
@@ -104,26 +120,78 @@ pub struct GridSettings {
     pub max: Vec2,
 }
 
-/// How `P_f` is obtained [SPEC §7].
-#[derive(Debug, Clone)]
+/// A per-scan way to get `P_f`, shared by every hypothesis and thread.
+pub type SharedProbability = Arc<dyn FootprintProbability + Send + Sync>;
+
+/// How the NI term is obtained (docs/MODEL.md, "negative information").
+#[derive(Clone)]
 pub enum NiMethod {
-    /// Numerical quadrature (the reference).
-    Exact(Exact),
-    /// The thesis' Monte Carlo heuristic with a fixed point set.
-    MonteCarlo(MonteCarlo),
-    /// The grid heuristic (Folkesson's).
+    /// A per-scan `P_f` (exact quadrature, the thesis' Monte Carlo, or your
+    /// own [`FootprintProbability`]) with the IIR visibility filter.
+    PerScan(SharedProbability),
+    /// The grid heuristic (Folkesson's): per-hypothesis scan counts.
     Grid(GridSettings),
 }
 
 impl NiMethod {
-    /// The lower-case name (`exact`, `monte_carlo`, `grid`).
-    pub fn name(&self) -> &'static str {
+    /// The thesis' Monte Carlo heuristic.
+    pub fn monte_carlo(mc: MonteCarlo) -> Self {
+        NiMethod::PerScan(Arc::new(mc))
+    }
+
+    /// The exact reference.
+    pub fn exact(ex: Exact) -> Self {
+        NiMethod::PerScan(Arc::new(ex))
+    }
+
+    /// The name (`exact`, `monte_carlo`, `grid`, or a custom method's).
+    pub fn name(&self) -> &str {
         match self {
-            NiMethod::Exact(_) => "exact",
-            NiMethod::MonteCarlo(_) => "monte_carlo",
+            NiMethod::PerScan(p) => p.name(),
             NiMethod::Grid(_) => "grid",
         }
     }
+}
+
+impl fmt::Debug for NiMethod {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            NiMethod::PerScan(p) => write!(f, "PerScan({})", p.name()),
+            NiMethod::Grid(g) => write!(f, "Grid({g:?})"),
+        }
+    }
+}
+
+/// The distance term `D` of a child (docs/MODEL.md, "the distance D").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DistanceScale {
+    /// `D = νᵀS⁻¹ν`, the base simulator's `mahalanobis.m` ("the Mahalanobis distance").
+    Squared,
+    /// `D = ½·νᵀS⁻¹ν`, the negative log-likelihood up to a constant.
+    HalfSquared,
+}
+
+impl DistanceScale {
+    /// `D` from the squared Mahalanobis distance `d²`.
+    #[inline]
+    pub fn apply(&self, d2: f64) -> f64 {
+        match self {
+            DistanceScale::Squared => d2,
+            DistanceScale::HalfSquared => 0.5 * d2,
+        }
+    }
+}
+
+/// How the match reward `λ·N_f` counts (docs/MODEL.md, "match reward").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MatchReward {
+    /// Every matched measurement of every step ("rewarding feature-matching").
+    PerMatch,
+    /// Each distinct feature once over the hypothesis' history (eq. 3.7 read
+    /// as a prior `p(h) ∝ e^{λN_f}` over the features matched so far).
+    PerFeature,
 }
 
 /// Settings of the negative-information term.
@@ -157,16 +225,26 @@ pub struct TreeConfig {
     pub match_weight: f64,
     /// Probability of the χ² gates (individual and joint compatibility).
     pub gate_probability: f64,
-    /// Hypotheses whose ranking score falls below this are pruned.
+    /// Hypotheses whose ranking score falls below this are pruned — except
+    /// the best child of the step, which is always kept (the tree never dies
+    /// of its own threshold).
     pub min_score: f64,
     /// Which matches `N_f` counts.
     pub match_count: MatchCount,
-    /// Measurement noise `R = diag(σ_r², σ_b²)`.
+    /// Measurement noise `R = diag(σ_r², σ_b²)`: range in m², bearing in rad².
     pub measurement_noise: Mat2,
     /// The sonar footprint.
     pub sector: Sector,
     /// The NI term.
     pub negative_info: NiSettings,
+    /// The scale of the distance term `D`.
+    pub distance: DistanceScale,
+    /// How `N_f` counts matches over time.
+    pub match_reward: MatchReward,
+    /// Range noise growing with range: `σ_r(r)² = R₀₀ + (c·r)²`, `c` here
+    /// (0: the constant `R`). Evaluated at the predicted range for a match and
+    /// at the measured range for a new feature.
+    pub range_noise_per_metre: f64,
     /// Safety cap on joint assignments enumerated per hypothesis and step
     /// (counted in the diagnostics when reached).
     pub max_assignments: usize,

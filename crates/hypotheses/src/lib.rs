@@ -43,12 +43,17 @@
 //! the star last) and sorted stably, so ties always break the same way.
 
 mod config;
+mod diagnostics;
 mod hypothesis;
 mod tree;
 
-pub use config::{GridSettings, MatchCount, NiMethod, NiSettings, NiState, Scorer, TreeConfig};
+pub use config::{
+    DistanceScale, GridSettings, MatchCount, MatchReward, NiMethod, NiSettings, NiState, Scorer, SharedProbability,
+    TreeConfig,
+};
+pub use diagnostics::{Diagnostics, StepReport};
 pub use hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms, StepAssociations};
-pub use tree::{Diagnostics, HypothesisTree, Scan, StepReport};
+pub use tree::{HypothesisTree, Scan};
 
 /// What can go wrong in the tree; every variant carries the values that caused it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

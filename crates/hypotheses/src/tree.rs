@@ -1,104 +1,79 @@
 //! The step of the tree: predict, branch, score, prune, materialise.
 
+mod bounds;
+mod ni;
+
 use crate::TreeError;
-use crate::config::{MatchCount, NiMethod, NiState, TreeConfig};
+use crate::config::{MatchCount, MatchReward, NiMethod, NiState, TreeConfig};
+use crate::diagnostics::{Diagnostics, StepReport};
 use crate::hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms};
-use naps_ekf::{JointInnovation, Pairing, PosteriorView, PredictedMeasurement, SlamState};
+use bounds::{ChildFrame, Gate, ParentBounds, bhattacharyya_surely_below};
+use naps_ekf::{JointInnovation, Pairing, PredictedMeasurement, SlamState};
 use naps_geometry::gaussian::{bhattacharyya_with_log_dets, log_det_spd};
-use naps_geometry::sensor::relative_gaussian;
-use naps_geometry::{Gaussian2, GeometryError, Mat2, Mat3, Pose2, RangeBearing, chi2_quantile, pose_difference};
-use naps_negative_info::grid::{ScanGrid, grid_feature_term, grid_visibility};
+use naps_geometry::{Footprint, Gaussian2, GeometryError, Mat3, Pose2, RangeBearing, chi2_quantile, pose_difference};
+use naps_negative_info::grid::ScanGrid;
 use naps_negative_info::visibility::VisibilityFilter;
-use naps_negative_info::{FootprintProbability, ln_miss};
-use serde::Serialize;
+use ni::NiChild;
 use std::sync::Arc;
 
-/// The detections of one scan. A feature in the footprint that is *not*
-/// here is the negative information: the absence is the data.
+/// The detections of one measurement and the area it sensed. A feature in
+/// the footprint that is *not* here is the negative information: the
+/// absence is the data.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Scan {
     /// The measurements, in the order the sensor reported them.
     pub measurements: Vec<RangeBearing>,
+    /// The area sensed during the measurement, in the robot's end-of-step
+    /// frame; `None`: the configured sector at the robot (one sweep).
+    pub footprint: Option<Footprint>,
+    /// Per measurement, the sweep of `footprint` that took it (its range and
+    /// bearing are from that sweep's apex); empty: the last sweep for all.
+    pub sweeps: Vec<usize>,
 }
 
-/// Counters of everything the tree rejected or could not compute; a
-/// numerical failure is a counted, rejected branch — never a NaN score.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct Diagnostics {
-    /// Children generated (joint assignments that passed the gates).
-    pub children: u64,
-    /// Features the individual gate could not test: their measurement has no
-    /// Jacobian (the feature at the robot's position, range < 1e-9 m — at the
-    /// baseline the only cause seen, 78 times in 300 POS missions; presumably
-    /// the seek phase, which steers the robot exactly onto its target's
-    /// estimate), or a pairing's innovation covariance was not positive
-    /// definite. Either way the pairing is not made.
-    pub gate_failures: u64,
-    /// Joint assignments rejected because `S_J` could not be factored.
-    pub joint_failures: u64,
-    /// Joint assignments rejected by the joint-compatibility gate.
-    pub joint_rejections: u64,
-    /// Times the enumeration of joint assignments hit the safety cap.
-    pub assignment_cap_hits: u64,
-    /// Children whose score was not finite (rejected).
-    pub non_finite_scores: u64,
-    /// Children pruned by the minimum score.
-    pub min_score_prunes: u64,
-    /// Children pruned by the Bhattacharyya test.
-    pub bhattacharyya_prunes: u64,
-    /// Bhattacharyya coefficients that could not be computed (pair kept).
-    pub bhattacharyya_failures: u64,
-    /// Children pruned by the cap `H`.
-    pub cap_prunes: u64,
-    /// Survivors dropped because their EKF update or augmentation failed.
-    pub update_failures: u64,
-}
-
-impl Diagnostics {
-    /// Adds another set of counters to this one.
-    pub fn accumulate(&mut self, o: &Diagnostics) {
-        self.children += o.children;
-        self.gate_failures += o.gate_failures;
-        self.joint_failures += o.joint_failures;
-        self.joint_rejections += o.joint_rejections;
-        self.assignment_cap_hits += o.assignment_cap_hits;
-        self.non_finite_scores += o.non_finite_scores;
-        self.min_score_prunes += o.min_score_prunes;
-        self.bhattacharyya_prunes += o.bhattacharyya_prunes;
-        self.bhattacharyya_failures += o.bhattacharyya_failures;
-        self.cap_prunes += o.cap_prunes;
-        self.update_failures += o.update_failures;
+impl Scan {
+    /// Measurements of the configured sector at the robot.
+    pub fn new(measurements: Vec<RangeBearing>) -> Self {
+        Scan { measurements, footprint: None, sweeps: Vec::new() }
     }
 
-    /// The counters as (name, value) pairs, for reports.
-    pub fn entries(&self) -> [(&'static str, u64); 11] {
-        [
-            ("children", self.children),
-            ("gate_failures", self.gate_failures),
-            ("joint_failures", self.joint_failures),
-            ("joint_rejections", self.joint_rejections),
-            ("assignment_cap_hits", self.assignment_cap_hits),
-            ("non_finite_scores", self.non_finite_scores),
-            ("min_score_prunes", self.min_score_prunes),
-            ("bhattacharyya_prunes", self.bhattacharyya_prunes),
-            ("bhattacharyya_failures", self.bhattacharyya_failures),
-            ("cap_prunes", self.cap_prunes),
-            ("update_failures", self.update_failures),
-        ]
+    /// Measurements over a swept footprint, `sweeps[j]` the sweep of measurement `j`.
+    pub fn swept(measurements: Vec<RangeBearing>, footprint: Footprint, sweeps: Vec<usize>) -> Self {
+        Scan { measurements, footprint: Some(footprint), sweeps }
     }
-}
 
-/// What one step did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct StepReport {
-    /// The step number (1 for the first step).
-    pub step: u32,
-    /// Children that passed the gates.
-    pub children: usize,
-    /// Hypotheses alive after pruning.
-    pub survivors: usize,
-    /// This step's counters.
-    pub diagnostics: Diagnostics,
+    /// The sweep that took measurement `j`.
+    #[inline]
+    fn sweep_of(&self, j: usize) -> usize {
+        let last = self.footprint.map_or(0, |f| f.apexes().len() - 1);
+        self.sweeps.get(j).copied().unwrap_or(last)
+    }
+
+    /// The sensor mount of measurement `j`.
+    #[inline]
+    fn mount(&self, j: usize) -> Pose2 {
+        self.footprint.map_or(Pose2::identity(), |f| f.mount(self.sweep_of(j)))
+    }
+
+    /// Checks the sweep indices against the footprint.
+    fn check(&self) -> Result<(), TreeError> {
+        let n = self.footprint.map_or(1, |f| f.apexes().len());
+        if !(self.sweeps.is_empty() || self.sweeps.len() == self.measurements.len()) {
+            return Err(TreeError::Config {
+                field: "scan.sweeps",
+                value: self.sweeps.len() as f64,
+                rule: "must be empty or one sweep index per measurement",
+            });
+        }
+        match self.sweeps.iter().find(|&&s| s >= n) {
+            Some(&s) => Err(TreeError::Config {
+                field: "scan.sweeps",
+                value: s as f64,
+                rule: "must index a sweep of the scan's footprint",
+            }),
+            None => Ok(()),
+        }
+    }
 }
 
 /// A child before it exists: everything needed to score and prune it, and
@@ -118,207 +93,6 @@ struct ChildPlan {
     grid_terms: Vec<f64>,
 }
 
-/// The individual-compatibility gate of one parent, with a cheap exact
-/// test that rules a feature out before its innovation covariance is built.
-///
-/// For a 2×2 SPD `S`, `νᵀS⁻¹ν ≥ ν_r²/S_rr` and `≥ ν_b²/S_bb`. The range
-/// row of `H` is a unit vector on the position difference, so
-/// `S_rr ≤ (σ_p + σ_f)² + σ_r²`; the bearing row is that difference's normal
-/// over `r` minus the heading, so `S_bb ≤ ((σ_p + σ_f)/r + σ_θ)² + σ_b²`
-/// (σ's: root traces of the position blocks, the heading's standard
-/// deviation; standard deviations of correlated terms add at most).
-struct Gate {
-    robot: Pose2,
-    robot_cov: Mat3,
-    sd_pos: f64,
-    sd_theta: f64,
-    var_r: f64,
-    var_b: f64,
-    level: f64,
-}
-
-impl Gate {
-    fn new(state: &SlamState, r: &Mat2, level: f64) -> Self {
-        let robot_cov = state.robot_cov();
-        Gate {
-            robot: state.robot(),
-            sd_pos: (robot_cov[(0, 0)] + robot_cov[(1, 1)]).max(0.0).sqrt(),
-            sd_theta: robot_cov[(2, 2)].max(0.0).sqrt(),
-            robot_cov,
-            var_r: r[(0, 0)].max(0.0),
-            var_b: r[(1, 1)].max(0.0),
-            level,
-        }
-    }
-
-    /// True only when no measurement of the scan can pass feature `f`'s gate.
-    fn certainly_incompatible(&self, state: &SlamState, f: usize, zs: &[RangeBearing]) -> bool {
-        let (Ok(mean), Ok(cov)) = (state.feature(f), state.feature_cov(f)) else { return false };
-        let z_hat = naps_geometry::sensor::observe(&self.robot, &mean);
-        // Near the robot the bearing is ill-defined: leave it to the full gate.
-        if z_hat.range.is_nan() || z_hat.range <= 1e-6 {
-            return false;
-        }
-        let sd = self.sd_pos + (cov[(0, 0)] + cov[(1, 1)]).max(0.0).sqrt();
-        let margin = 1.0 + 1e-9;
-        let window_r = (self.level * (sd * sd + self.var_r)).sqrt() * margin;
-        let sb = sd / z_hat.range + self.sd_theta;
-        let window_b = (self.level * (sb * sb + self.var_b)).sqrt() * margin;
-        zs.iter().all(|z| {
-            (z.range - z_hat.range).abs() > window_r
-                || naps_geometry::wrap_angle(z.bearing - z_hat.bearing).abs() > window_b
-        })
-    }
-}
-
-/// What the NI term of one child needs.
-struct NiChild<'a, 'v> {
-    parent: &'a Hypothesis,
-    view: Option<&'v mut PosteriorView<'a>>,
-    assignment: &'a [Option<usize>],
-    robot: &'a Pose2,
-    /// The robot the NI term is evaluated for (posterior or prior).
-    frame: ChildFrame,
-}
-
-/// A parent's features, reduced to what bounds each child's NI gate: if
-/// the disc that holds a child's posterior `k`-ellipse of a feature's
-/// relative position misses the footprint, the feature contributes nothing
-/// to that child and its posterior need not be computed.
-///
-/// The relative position is `ρ = Rᵀ(θ)·u` with `u = f − p`. For a child
-/// whose joint innovation has Mahalanobis distance `s`, any linear
-/// combination `eᵀx` of the state moves by at most `s·√(eᵀPe)` (the shift's
-/// Mahalanobis length in the prior metric is at most `s`), so `u` moves by
-/// at most `s·√tr C_u`, `C_u = P_ff − P_fp − P_pf + P_pp` its prior
-/// covariance. With the child's posterior heading θ⁺ known exactly,
-/// `ρ⁺` lies within `s·√tr C_u` of `ρ̃ = Rᵀ(θ⁺)·u_prior`. The posterior
-/// relative covariance is `Cov(Rᵀδu + b·δθ)`, `|b| = |ρ⁺|`, whose standard
-/// deviation along any direction is at most `√λ_max(C_u) + |ρ⁺|·σ_θ⁺`
-/// (posterior blocks are below the prior's); so the `k`-ellipse lies within
-/// `√k·(√λ_max(C_u) + |ρ⁺|·σ_θ⁺)` of `ρ⁺`. `C_u` is small for a feature
-/// correlated with the robot (recently seen), which keeps the disc tight.
-struct ParentBounds {
-    sqrt_k: f64,
-    features: Vec<FeatureBound>,
-}
-
-struct FeatureBound {
-    /// `u = f − p` at the prior means.
-    u: naps_geometry::Vec2,
-    /// `√tr C_u`.
-    sd_trace: f64,
-    /// `√λ_max(C_u)`.
-    sd_max: f64,
-}
-
-/// A child's robot heading, for [`ParentBounds`].
-struct ChildFrame {
-    sin: f64,
-    cos: f64,
-    sd_theta: f64,
-    /// `√d²` of the joint innovation (0 without matches, or on the prior).
-    shift: f64,
-}
-
-impl ChildFrame {
-    fn new(pose: &Pose2, cov: &Mat3, shift: f64) -> Self {
-        let (sin, cos) = pose.theta.sin_cos();
-        ChildFrame { sin, cos, sd_theta: cov[(2, 2)].max(0.0).sqrt(), shift }
-    }
-}
-
-impl ParentBounds {
-    fn new(parent: &Hypothesis, k: f64) -> Self {
-        let state = &parent.state;
-        let robot = state.robot();
-        let pc = state.robot_cov();
-        let features = (0..state.n_features())
-            .map(|f| {
-                let (Ok(mean), Ok(cov), Ok(cross)) =
-                    (state.feature(f), state.feature_cov(f), state.robot_feature_cov(f))
-                else {
-                    return FeatureBound {
-                        u: naps_geometry::Vec2::zeros(),
-                        sd_trace: f64::INFINITY,
-                        sd_max: f64::INFINITY,
-                    };
-                };
-                // C_u = P_ff − P_fp − P_pf + P_pp; cross = P_{r,f} (3×2), so P_pf = cross[0..2, ..].
-                let cxx = cov[(0, 0)] - 2.0 * cross[(0, 0)] + pc[(0, 0)];
-                let cyy = cov[(1, 1)] - 2.0 * cross[(1, 1)] + pc[(1, 1)];
-                let cxy = cov[(0, 1)] - cross[(0, 1)] - cross[(1, 0)] + pc[(0, 1)];
-                let half = 0.5 * (cxx + cyy);
-                let lambda = half + (0.25 * (cxx - cyy) * (cxx - cyy) + cxy * cxy).sqrt();
-                FeatureBound {
-                    u: mean - robot.position(),
-                    sd_trace: (cxx + cyy).max(0.0).sqrt(),
-                    sd_max: lambda.max(0.0).sqrt(),
-                }
-            })
-            .collect();
-        ParentBounds { sqrt_k: k.sqrt(), features }
-    }
-
-    #[inline]
-    fn certainly_out_of_view(&self, f: usize, child: &ChildFrame, sector: &naps_geometry::Sector) -> bool {
-        let Some(b) = self.features.get(f) else { return false };
-        let (ux, uy) = (b.u[0], b.u[1]);
-        let rho = naps_geometry::Vec2::new(child.cos * ux + child.sin * uy, -child.sin * ux + child.cos * uy);
-        self.disc_misses(b, &rho, child.shift * b.sd_trace, child, sector)
-    }
-
-    /// As [`ParentBounds::certainly_out_of_view`], knowing the child's exact
-    /// relative mean `rho`.
-    #[inline]
-    fn certainly_out_of_view_at(
-        &self,
-        f: usize,
-        rho: &naps_geometry::Vec2,
-        child: &ChildFrame,
-        sector: &naps_geometry::Sector,
-    ) -> bool {
-        let Some(b) = self.features.get(f) else { return false };
-        self.disc_misses(b, rho, 0.0, child, sector)
-    }
-
-    /// Whether the disc that holds the child's `k`-ellipse misses the
-    /// footprint: centred at `rho`, its radius is the mean's possible
-    /// displacement `moved` plus the ellipse's reach
-    /// `√k·(√λ_max(C_u) + (|ρ| + moved)·σ_θ⁺)`.
-    #[inline]
-    fn disc_misses(
-        &self,
-        b: &FeatureBound,
-        rho: &naps_geometry::Vec2,
-        moved: f64,
-        child: &ChildFrame,
-        sector: &naps_geometry::Sector,
-    ) -> bool {
-        let reach = self.sqrt_k * (b.sd_max + (rho.norm() + moved) * child.sd_theta);
-        sector.distance_to(rho) > (moved + reach) * (1.0 + 1e-9) + 1e-9
-    }
-}
-
-/// True when the Bhattacharyya coefficient of two pose Gaussians with mean
-/// difference `diff` is certainly at most `exp(−far/8)`: the Mahalanobis
-/// term `ΔᵀΣ̄⁻¹Δ` of `D_B` is at least that of any marginal, so at least the
-/// position part's `Δ_pᵀΣ̄_pp⁻¹Δ_p` and the heading's `Δ_θ²/Σ̄_θθ` (cheap,
-/// closed-form 2×2 and 1×1 inverses).
-#[inline]
-fn bhattacharyya_surely_below(diff: &naps_geometry::Vec3, c1: &Mat3, c2: &Mat3, far: f64) -> bool {
-    let a = 0.5 * (c1[(0, 0)] + c2[(0, 0)]);
-    let b = 0.25 * (c1[(0, 1)] + c2[(0, 1)] + c1[(1, 0)] + c2[(1, 0)]);
-    let c = 0.5 * (c1[(1, 1)] + c2[(1, 1)]);
-    let t = 0.5 * (c1[(2, 2)] + c2[(2, 2)]);
-    let det = a * c - b * b;
-    let (dx, dy, dt) = (diff[0], diff[1], diff[2]);
-    let q_pos = if det > 0.0 { (c * dx * dx - 2.0 * b * dx * dy + a * dy * dy) / det } else { 0.0 };
-    let q_theta = if t > 0.0 { dt * dt / t } else { 0.0 };
-    // A relative margin for the rounding of the 2×2 inverse.
-    q_pos.max(q_theta) * (1.0 - 1e-9) > far
-}
-
 const BC_COVARIANCE: &str = "robot covariance (Bhattacharyya test)";
 
 /// The multi-hypothesis tree (see the crate docs).
@@ -333,10 +107,6 @@ pub struct HypothesisTree {
     filter: VisibilityFilter,
     diagnostics: Diagnostics,
 }
-
-/// The χ² level beyond which the exact method treats a feature's mass in the
-/// footprint as zero: `−2·ln(1e−12)`, so at most 1e−12 of it is neglected.
-const EXACT_FAR_LEVEL: f64 = 55.262_042_231_857_1;
 
 impl HypothesisTree {
     /// A tree with one root hypothesis: the robot `N(robot, robot_cov)` and
@@ -455,6 +225,7 @@ impl HypothesisTree {
         for z in &scan.measurements {
             check_finite("measurement", &[z.range, z.bearing])?;
         }
+        scan.check()?;
         let mut diag = Diagnostics::default();
         let step = self.step + 1;
         // 1. Predict, in place (inputs are checked, so this cannot fail).
@@ -510,28 +281,55 @@ impl HypothesisTree {
         plans: &mut Vec<ChildPlan>,
         diag: &mut Diagnostics,
     ) -> Result<(), TreeError> {
-        let r = self.config.measurement_noise;
+        let cfg = &self.config;
         let m = scan.measurements.len();
-        // Hypothesiser: individually compatible features of each measurement.
+        // Hypothesiser: individually compatible features of each measurement,
+        // predicted from the sweep that took it (measurements grouped by sweep).
         let mut candidates: Vec<Vec<(usize, PredictedMeasurement)>> = vec![Vec::new(); m];
         if m > 0 {
-            let gate = Gate::new(&parent.state, &r, self.ic_gate);
-            for f in 0..parent.state.n_features() {
-                if gate.certainly_incompatible(&parent.state, f, &scan.measurements) {
-                    continue;
+            let gate = Gate::new(&parent.state, &cfg.measurement_noise, cfg.range_noise_per_metre, self.ic_gate);
+            let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
+            for j in 0..m {
+                let s = scan.sweep_of(j);
+                match groups.iter_mut().find(|(g, _)| *g == s) {
+                    Some((_, js)) => js.push(j),
+                    None => groups.push((s, vec![j])),
                 }
-                let pm = match parent.state.predict_measurement_with(f, &r, &gate.robot, &gate.robot_cov) {
-                    Ok(pm) => pm,
-                    Err(_) => {
-                        diag.gate_failures += 1;
+            }
+            groups.sort_by_key(|(g, _)| *g);
+            let sites: Vec<_> = groups.iter().map(|(_, js)| gate.site(scan.mount(js[0]))).collect();
+            for f in 0..parent.state.n_features() {
+                for ((_, js), site) in groups.iter().zip(&sites) {
+                    let zs = js.iter().map(|&j| &scan.measurements[j]);
+                    if gate.certainly_incompatible(&parent.state, f, site, zs) {
                         continue;
                     }
-                };
-                for (j, z) in scan.measurements.iter().enumerate() {
-                    match pm.mahalanobis_sq(z) {
-                        Ok(d2) if d2 <= self.ic_gate => candidates[j].push((f, pm)),
-                        Ok(_) => {}
-                        Err(_) => diag.gate_failures += 1,
+                    let r = match cfg.range_noise_per_metre {
+                        0.0 => cfg.measurement_noise,
+                        _ => match parent.state.feature(f) {
+                            Ok(mean) => cfg.noise_at((mean - site.pose.position()).norm()),
+                            Err(_) => cfg.measurement_noise,
+                        },
+                    };
+                    let pm = match parent.state.predict_measurement_mounted(
+                        f,
+                        &r,
+                        &gate.robot,
+                        &gate.robot_cov,
+                        &site.mount,
+                    ) {
+                        Ok(pm) => pm,
+                        Err(_) => {
+                            diag.gate_failures += 1;
+                            continue;
+                        }
+                    };
+                    for &j in js {
+                        match pm.mahalanobis_sq(&scan.measurements[j]) {
+                            Ok(d2) if d2 <= self.ic_gate => candidates[j].push((f, pm)),
+                            Ok(_) => {}
+                            Err(_) => diag.gate_failures += 1,
+                        }
                     }
                 }
             }
@@ -545,6 +343,7 @@ impl HypothesisTree {
             diag.assignment_cap_hits += 1;
         }
         let bounds = self.parent_bounds(parent);
+        let footprint = scan.footprint.unwrap_or_else(|| Footprint::single(self.config.sector));
         for assignment in assignments {
             let mut pairings = Vec::new();
             let mut predicted = Vec::new();
@@ -575,25 +374,12 @@ impl HypothesisTree {
                     }
                 }
             };
-            match self.plan_child(pi, parent, assignment, ji, bounds.as_ref()) {
+            match self.plan_child(pi, parent, assignment, ji, bounds.as_ref(), &footprint) {
                 Some(plan) => plans.push(plan),
                 None => diag.non_finite_scores += 1,
             }
         }
         Ok(())
-    }
-
-    /// The prefilter data of a parent for the per-scan NI methods (`None`
-    /// when they are not used).
-    fn parent_bounds(&self, parent: &Hypothesis) -> Option<ParentBounds> {
-        let ni = &self.config.negative_info;
-        let k = match &ni.method {
-            _ if !self.config.scorer.uses_negative_information() => return None,
-            NiMethod::MonteCarlo(mc) => mc.gate(),
-            NiMethod::Exact(_) => EXACT_FAR_LEVEL,
-            NiMethod::Grid(_) => return None,
-        };
-        Some(ParentBounds::new(parent, k))
     }
 
     /// Scores one joint assignment without building the child.
@@ -604,15 +390,26 @@ impl HypothesisTree {
         assignment: Box<[Option<usize>]>,
         ji: Option<JointInnovation>,
         bounds: Option<&ParentBounds>,
+        footprint: &Footprint,
     ) -> Option<ChildPlan> {
         let cfg = &self.config;
-        let d = ji.as_ref().map_or(0.0, |j| 0.5 * j.mahalanobis_sq());
+        let d = ji.as_ref().map_or(0.0, |j| cfg.distance.apply(j.mahalanobis_sq()));
         let matches = assignment
             .iter()
             .flatten()
-            .filter(|&&f| match cfg.match_count {
-                MatchCount::APriori => matches!(parent.features[f].origin, FeatureOrigin::Prior(_)),
-                MatchCount::All => true,
+            .filter(|&&f| {
+                let info = &parent.features[f];
+                let counted = match cfg.match_count {
+                    MatchCount::APriori => matches!(info.origin, FeatureOrigin::Prior(_)),
+                    MatchCount::All => true,
+                };
+                // Per feature: only a feature's first match is rewarded (a
+                // created feature comes with the detection that made it).
+                let first = match info.origin {
+                    FeatureOrigin::Prior(_) => info.detections == 0,
+                    FeatureOrigin::Created { .. } => info.detections <= 1,
+                };
+                counted && (cfg.match_reward == MatchReward::PerMatch || first)
             })
             .count() as u32;
         let mut view = match &ji {
@@ -635,7 +432,8 @@ impl HypothesisTree {
                 }
                 _ => ChildFrame::new(&parent.state.robot(), &parent.state.robot_cov(), 0.0),
             };
-            let mut ctx = NiChild { parent, view: view.as_mut(), assignment: &assignment, robot: &robot, frame };
+            let mut ctx =
+                NiChild { parent, view: view.as_mut(), assignment: &assignment, robot: &robot, frame, footprint };
             self.negative_information(&mut ctx, bounds, &mut unseen_in_view, &mut grid_terms)?
         } else {
             0.0
@@ -650,99 +448,21 @@ impl HypothesisTree {
         Some(ChildPlan { parent: pi, assignment, ji, terms, rank, robot, robot_cov, unseen_in_view, grid_terms })
     }
 
-    /// The marginal of robot and feature `f` under the child (posterior) or the parent (prior).
-    fn marginal(
-        &self,
-        ctx: &mut NiChild<'_, '_>,
-        f: usize,
-    ) -> Option<(nalgebra::SVector<f64, 5>, nalgebra::SMatrix<f64, 5, 5>)> {
-        match (self.config.negative_info.evaluate_on, ctx.view.as_deref_mut()) {
-            (NiState::Posterior, Some(v)) => v.robot_feature(f).ok(),
-            _ => ctx.parent.state.robot_feature_marginal(f).ok(),
-        }
-    }
-
-    /// `C_neg,t` of a child [SPEC §7].
-    fn negative_information(
-        &self,
-        ctx: &mut NiChild<'_, '_>,
-        bounds: Option<&ParentBounds>,
-        unseen_in_view: &mut Vec<usize>,
-        grid_terms: &mut Vec<f64>,
-    ) -> Option<f64> {
-        let ni = &self.config.negative_info;
-        let sector = &self.config.sector;
-        let parent = ctx.parent;
-        let assignment = ctx.assignment;
-        let matched = |f: usize| assignment.contains(&Some(f));
-        let mut c_neg = 0.0;
-        match &ni.method {
-            NiMethod::Grid(g) => {
-                let grid = parent.grid.as_deref()?;
-                let pose = match ni.evaluate_on {
-                    NiState::Posterior => *ctx.robot,
-                    NiState::Prior => parent.state.robot(),
-                };
-                for (f, info) in parent.features.iter().enumerate() {
-                    let (mean, cov) = self.marginal(ctx, f)?;
-                    let feature = Gaussian2::new_unchecked(
-                        naps_geometry::Vec2::new(mean[3], mean[4]),
-                        Mat2::new(cov[(3, 3)], cov[(3, 4)], cov[(4, 3)], cov[(4, 4)]),
-                    );
-                    let detections = info.detections + u32::from(matched(f));
-                    let s_hat = grid.weighted_scan_count_with_scan(&feature, self.ni_gate, &pose, sector);
-                    let v = grid_visibility(detections, s_hat, ni.prior_visibility, g.prior_scans);
-                    let term = grid_feature_term(s_hat, detections, v, g.confirm_detections, ni.min_miss_probability);
-                    c_neg += term - info.grid_term;
-                    grid_terms.push(term);
-                }
-            }
-            method => {
-                for (f, info) in parent.features.iter().enumerate() {
-                    if matched(f) {
-                        continue;
-                    }
-                    if let Some(b) = bounds {
-                        if b.certainly_out_of_view(f, &ctx.frame, sector) {
-                            continue;
-                        }
-                        // With the exact posterior mean, only the spread is bounded.
-                        if let (NiState::Posterior, Some(v)) = (ni.evaluate_on, ctx.view.as_deref_mut()) {
-                            let rho = ctx.robot.to_local(&v.feature_mean(f).ok()?);
-                            if b.certainly_out_of_view_at(f, &rho, &ctx.frame, sector) {
-                                continue;
-                            }
-                        }
-                    }
-                    let (mean, cov) = self.marginal(ctx, f)?;
-                    let rel = relative_gaussian(&mean, &cov);
-                    let p = match method {
-                        NiMethod::MonteCarlo(mc) => mc.probability(&rel, sector),
-                        NiMethod::Exact(ex) => {
-                            if sector.ellipse_meets(&rel, EXACT_FAR_LEVEL) {
-                                ex.probability(&rel, sector)
-                            } else {
-                                0.0
-                            }
-                        }
-                        NiMethod::Grid(_) => 0.0,
-                    };
-                    if sector.contains_local(&rel.mean) {
-                        unseen_in_view.push(f);
-                    }
-                    if p > 0.0 {
-                        c_neg += ln_miss(info.visibility, p, ni.min_miss_probability);
-                    }
-                }
-            }
-        }
-        Some(c_neg)
-    }
-
     /// Minimum score, rank, Bhattacharyya against higher-ranked survivors, cap.
     fn prune(&self, mut plans: Vec<ChildPlan>, diag: &mut Diagnostics) -> Vec<ChildPlan> {
+        // The best child is never pruned by the minimum score (the first of
+        // equal bests, as the stable ranking below would keep it).
+        let best = plans.iter().enumerate().fold(None, |b: Option<(usize, f64)>, (i, p)| match b {
+            Some((_, r)) if r >= p.rank => b,
+            _ => Some((i, p.rank)),
+        });
         let before = plans.len();
-        plans.retain(|p| p.rank >= self.config.min_score);
+        let mut index = 0usize;
+        plans.retain(|p| {
+            let keep = p.rank >= self.config.min_score || best.is_some_and(|(i, _)| i == index);
+            index += 1;
+            keep
+        });
         diag.min_score_prunes += (before - plans.len()) as u64;
         // Stable: ties keep the generation order (parent rank, then assignment
         // order). Sort the ranks, not the (large) plans.
@@ -801,7 +521,7 @@ impl HypothesisTree {
         if let Some(ji) = &plan.ji {
             h.state.update(ji)?;
         }
-        let per_scan = !matches!(ni.method, NiMethod::Grid(_));
+        let per_scan = matches!(ni.method, NiMethod::PerScan(_));
         let track_visibility = per_scan && cfg.scorer.uses_negative_information();
         let mut associations = Vec::with_capacity(plan.assignment.len());
         for (j, a) in plan.assignment.iter().enumerate() {
@@ -815,7 +535,8 @@ impl HypothesisTree {
                     associations.push(Association::Matched(f));
                 }
                 None => {
-                    let idx = h.state.augment(&scan.measurements[j], &cfg.measurement_noise)?;
+                    let z = &scan.measurements[j];
+                    let idx = h.state.augment_mounted(z, &cfg.noise_at(z.range), &scan.mount(j))?;
                     h.features.push(FeatureInfo {
                         origin: FeatureOrigin::Created { step, measurement: j },
                         visibility: ni.prior_visibility,
@@ -832,20 +553,18 @@ impl HypothesisTree {
                 info.visibility = self.filter.update(info.visibility, false);
             }
         }
-        if let (NiMethod::Grid(g), Some(grid)) = (&ni.method, h.grid.as_mut()) {
+        if let (NiMethod::Grid(_), Some(grid)) = (&ni.method, h.grid.as_mut()) {
             let pose = h.state.robot();
-            Arc::make_mut(grid).record_scan(&pose, &cfg.sector);
+            let footprint = scan.footprint.unwrap_or_else(|| Footprint::single(cfg.sector));
+            Arc::make_mut(grid).record_swept(&pose, &footprint);
             for (info, term) in h.features.iter_mut().zip(&plan.grid_terms) {
                 info.grid_term = *term;
             }
             // Features created this step start from their current term.
             let n_old = plan.grid_terms.len();
             for f in n_old..h.features.len() {
-                let (mean, cov) = (h.state.feature(f)?, h.state.feature_cov(f)?);
-                let s_hat = grid.weighted_scan_count(&Gaussian2::new_unchecked(mean, cov), self.ni_gate);
-                let d = h.features[f].detections;
-                let v = grid_visibility(d, s_hat, ni.prior_visibility, g.prior_scans);
-                h.features[f].grid_term = grid_feature_term(s_hat, d, v, g.confirm_detections, ni.min_miss_probability);
+                let feature = Gaussian2::new_unchecked(h.state.feature(f)?, h.state.feature_cov(f)?);
+                h.features[f].grid_term = ni::grid_term_of(self, grid, &feature, &h.features[f]);
             }
         }
         h.total = h.total.plus(&plan.terms);

@@ -15,8 +15,8 @@ use naps_negative_info::monte_carlo::MonteCarlo;
 
 fn methods() -> Vec<NiMethod> {
     vec![
-        NiMethod::MonteCarlo(MonteCarlo::new(128, 20110509, 0.95).unwrap()),
-        NiMethod::Exact(Exact::new(1e-6).unwrap()),
+        NiMethod::monte_carlo(MonteCarlo::new(128, 20110509, 0.95).unwrap()),
+        NiMethod::exact(Exact::new(1e-6).unwrap()),
         NiMethod::Grid(GridSettings {
             cell: 1.0,
             confirm_detections: 1,
@@ -83,7 +83,7 @@ fn a_feature_at_the_robot_is_a_counted_gate_failure() {
         let what = format!("{} / {}", cfg.scorer, cfg.negative_info.method.name());
         let mut tree = HypothesisTree::new(cfg, Pose2::identity(), &diag3(0.01, 0.01, 1e-4), &prior).unwrap();
         let z = observe(&Pose2::identity(), &Vec2::new(10.0, 0.0));
-        let scan = Scan { measurements: vec![z] };
+        let scan = Scan::new(vec![z]);
         let report = tree.step(&Pose2::identity(), &diag3(0.0, 0.0, 0.0), &scan).unwrap();
         assert_eq!(report.diagnostics.gate_failures, 1, "{what}: {report:?}");
         assert_eq!(report.children, 2, "{what}: the match to feature 1 and the star");
@@ -109,7 +109,7 @@ fn a_zero_covariance_state_with_zero_noise_is_counted_not_nan() {
         let what = format!("{} / {}", cfg.scorer, cfg.negative_info.method.name());
         let mut tree = HypothesisTree::new(cfg, Pose2::identity(), &Mat3::zeros(), &prior).unwrap();
         let z = prior.iter().map(|f| observe(&Pose2::identity(), &f.mean)).collect();
-        let scan = Scan { measurements: z };
+        let scan = Scan::new(z);
         let mut total = 0;
         for _ in 1..=3 {
             let report = tree.step(&Pose2::identity(), &Mat3::zeros(), &scan).unwrap();
@@ -136,7 +136,7 @@ fn a_singular_joint_innovation_covariance_is_a_counted_joint_failure() {
         let what = format!("{} / {}", cfg.scorer, cfg.negative_info.method.name());
         let mut tree = HypothesisTree::new(cfg, Pose2::identity(), &diag3(1.0, 1.0, 0.0), &prior).unwrap();
         let z = [observe(&Pose2::identity(), &Vec2::new(8.0, 0.0)), observe(&Pose2::identity(), &Vec2::new(0.0, 8.0))];
-        let scan = Scan { measurements: z.to_vec() };
+        let scan = Scan::new(z.to_vec());
         let report = tree.step(&Pose2::identity(), &Mat3::zeros(), &scan).unwrap();
         assert_eq!(report.diagnostics.joint_failures, 1, "{what}: {report:?}");
         assert_eq!(report.diagnostics.gate_failures, 0, "{what}");
@@ -155,7 +155,7 @@ fn an_overflowing_score_is_a_counted_rejection() {
         let what = format!("{} / {}", cfg.scorer, cfg.negative_info.method.name());
         let mut tree = HypothesisTree::new(cfg, Pose2::identity(), &diag3(0.01, 0.01, 1e-6), &prior).unwrap();
         let z = [observe(&Pose2::identity(), &Vec2::new(8.0, 0.0)), observe(&Pose2::identity(), &Vec2::new(8.0, 3.0))];
-        let scan = Scan { measurements: z.to_vec() };
+        let scan = Scan::new(z.to_vec());
         let report = tree.step(&Pose2::identity(), &diag3(1e-6, 1e-6, 1e-8), &scan).unwrap();
         assert_eq!(report.diagnostics.non_finite_scores, 1, "{what}: {report:?}");
         assert_eq!(report.children, 3, "{what}: the double match is rejected");
@@ -176,7 +176,7 @@ fn a_tree_whose_every_child_is_pruned_reports_extinction() {
         cfg.min_score = 1e9;
         let what = format!("{} / {}", cfg.scorer, cfg.negative_info.method.name());
         let mut tree = HypothesisTree::new(cfg, Pose2::identity(), &diag3(0.01, 0.01, 1e-6), &prior).unwrap();
-        let scan = Scan { measurements: vec![observe(&Pose2::new(1.0, 0.0, 0.0), &Vec2::new(8.0, 0.0))] };
+        let scan = Scan::new(vec![observe(&Pose2::new(1.0, 0.0, 0.0), &Vec2::new(8.0, 0.0))]);
         let err = tree.step(&Pose2::new(1.0, 0.0, 0.0), &diag3(1e-2, 1e-2, 1e-4), &scan).unwrap_err();
         assert_eq!(err, TreeError::Extinct { step: 1 }, "{what}");
         let d = tree.diagnostics();
@@ -206,11 +206,7 @@ fn huge_coordinates_and_covariances_stay_finite_or_are_rejected() {
                 Err(e) => panic!("{what}: finite inputs are accepted: {e}"),
             };
             let z = observe(&robot, &prior[0].mean);
-            let scans = [
-                Scan { measurements: vec![z] },
-                Scan { measurements: vec![z, RangeBearing::new(5.0, 0.1)] },
-                Scan::default(),
-            ];
+            let scans = [Scan::new(vec![z]), Scan::new(vec![z, RangeBearing::new(5.0, 0.1)]), Scan::default()];
             let mut before = 0;
             for (k, scan) in scans.iter().cycle().take(6).enumerate() {
                 match tree.step(&Pose2::new(1.0, 0.0, 0.01), &diag3(0.01, 0.01, 1e-4), scan) {
@@ -234,12 +230,12 @@ fn non_finite_inputs_are_refused_and_leave_the_tree_unchanged() {
     let prior = [gaussian(8.0, 0.0, 0.01)];
     let cfg = config(Scorer::Naps, methods().remove(0), noise());
     let mut tree = HypothesisTree::new(cfg, Pose2::identity(), &diag3(0.01, 0.01, 1e-6), &prior).unwrap();
-    let good = Scan { measurements: vec![observe(&Pose2::identity(), &Vec2::new(8.0, 0.0))] };
+    let good = Scan::new(vec![observe(&Pose2::identity(), &Vec2::new(8.0, 0.0))]);
     tree.step(&Pose2::identity(), &diag3(1e-4, 1e-4, 1e-6), &good).unwrap();
     let (n, step, diagnostics) = (tree.hypotheses().len(), tree.step_count(), *tree.diagnostics());
     let q = diag3(1e-4, 1e-4, 1e-6);
-    let nan_scan = Scan { measurements: vec![RangeBearing::new(f64::NAN, 0.0)] };
-    let inf_scan = Scan { measurements: vec![RangeBearing::new(5.0, f64::INFINITY)] };
+    let nan_scan = Scan::new(vec![RangeBearing::new(f64::NAN, 0.0)]);
+    let inf_scan = Scan::new(vec![RangeBearing::new(5.0, f64::INFINITY)]);
     let cases: [(Pose2, Mat3, &Scan); 4] = [
         (Pose2::new(f64::NAN, 0.0, 0.0), q, &good),
         (Pose2::identity(), diag3(f64::INFINITY, 0.0, 0.0), &good),
@@ -267,7 +263,7 @@ fn the_assignment_cap_is_counted() {
     let mut cfg = config(Scorer::Naps, methods().remove(0), noise());
     cfg.max_assignments = 50;
     let mut tree = HypothesisTree::new(cfg, Pose2::identity(), &diag3(1.0, 1.0, 1e-4), &prior).unwrap();
-    let scan = Scan { measurements: (0..6).map(|j| RangeBearing::new(10.0 + 0.05 * j as f64, 0.0)).collect() };
+    let scan = Scan::new((0..6).map(|j| RangeBearing::new(10.0 + 0.05 * j as f64, 0.0)).collect());
     let report = tree.step(&Pose2::identity(), &diag3(1e-4, 1e-4, 1e-6), &scan).unwrap();
     assert_eq!(report.diagnostics.assignment_cap_hits, 1, "{report:?}");
     assert!(report.children <= 50, "{report:?}");

@@ -17,11 +17,11 @@ fn config(scorer: Scorer, method: NiMethod) -> TreeConfig {
 }
 
 fn exact() -> NiMethod {
-    NiMethod::Exact(Exact::new(1e-9).unwrap())
+    NiMethod::exact(Exact::new(1e-9).unwrap())
 }
 
 fn mc() -> NiMethod {
-    NiMethod::MonteCarlo(MonteCarlo::new(128, 20110509, 0.95).unwrap())
+    NiMethod::monte_carlo(MonteCarlo::new(128, 20110509, 0.95).unwrap())
 }
 
 fn iso(x: f64, y: f64, s: f64) -> Gaussian2 {
@@ -47,7 +47,7 @@ fn still() -> (Pose2, Mat3) {
 fn figure_3_1_naps_prefers_the_hypothesis_without_negative_information() {
     let prior = [iso(10.0, 0.0, 0.1), iso(20.0, 0.0, 0.1)];
     let robot_cov = diag3(10.0, 0.01, 0.001);
-    let z = Scan { measurements: vec![RangeBearing::new(15.0, 0.0)] };
+    let z = Scan::new(vec![RangeBearing::new(15.0, 0.0)]);
     let (u, q) = still();
     let ranked = |scorer: Scorer, method: NiMethod| {
         let mut tree = HypothesisTree::new(config(scorer, method), Pose2::identity(), &robot_cov, &prior).unwrap();
@@ -145,7 +145,7 @@ proptest! {
     ) {
         let prior: Vec<Gaussian2> = fs.iter().map(|&(x, y)| iso(x, y, fsig)).collect();
         let robot_cov = diag3(sx, sy, st);
-        let scan = Scan { measurements: zs.iter().map(|&(r, b)| RangeBearing::new(r, b)).collect() };
+        let scan = Scan::new(zs.iter().map(|&(r, b)| RangeBearing::new(r, b)).collect());
         let (u, q) = still();
         let mut tree = HypothesisTree::new(config(Scorer::Pos, exact()), Pose2::identity(), &robot_cov, &prior).unwrap();
         // The tree predicts before branching; so does the reference.
@@ -169,7 +169,7 @@ proptest! {
     ) {
         let prior: Vec<Gaussian2> = fs.iter().map(|&(x, y)| iso(x, y, 0.7)).collect();
         let robot_cov = diag3(sx, sy, 0.02);
-        let scan = Scan { measurements: zs.iter().map(|&(r, b)| RangeBearing::new(r, b)).collect() };
+        let scan = Scan::new(zs.iter().map(|&(r, b)| RangeBearing::new(r, b)).collect());
         let (u, q) = still();
         let top = |h: usize, bc: f64| {
             let mut c = config(scorer, mc());
@@ -195,7 +195,7 @@ fn bhattacharyya_keeps_the_better_of_two_identical_poses() {
     let robot_cov = diag3(2.0, 2.0, 0.01);
     // The measurement points exactly at feature 1: its innovation is smaller.
     let z = observe(&Pose2::identity(), &Vec2::new(10.0, 0.0));
-    let scan = Scan { measurements: vec![z] };
+    let scan = Scan::new(vec![z]);
     let (u, q) = still();
     let mut tree = HypothesisTree::new(config(Scorer::Pos, exact()), Pose2::identity(), &robot_cov, &prior).unwrap();
     let report = tree.step(&u, &q, &scan).unwrap();
@@ -236,7 +236,7 @@ fn unambiguous_world_ends_with_the_true_association_as_ml() {
                 .map(|(k, f)| (observe(&pose, f), k))
                 .collect();
             found.sort_by(|a, b| a.0.bearing.total_cmp(&b.0.bearing));
-            let scan = Scan { measurements: found.iter().map(|(z, _)| *z).collect() };
+            let scan = Scan::new(found.iter().map(|(z, _)| *z).collect());
             tree.step(&u, &q, &scan).unwrap();
             if !found.is_empty() {
                 sources.push((step, found.iter().map(|(_, k)| *k).collect::<Vec<_>>()));

@@ -111,7 +111,7 @@
 //! apex, where the wedge is narrower than the blur.
 
 use crate::{FootprintProbability, NiError, cov_entries, is_finite_gaussian};
-use naps_geometry::{Gaussian2, Sector};
+use naps_geometry::{Footprint, Gaussian2, Sector};
 use statrs::function::erf::{erf, erfc};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -240,53 +240,46 @@ impl Exact {
         let mut cuts = breakpoints(alpha, &peaks);
         cuts.dedup_by(|b, a| *b - *a <= 4.0 * f64::EPSILON * (1.0 + a.abs()));
 
-        let mut heap = BinaryHeap::with_capacity(cuts.len() * 4);
-        let mut total_err = 0.0;
-        for w in cuts.windows(2) {
-            let seg = Segment::new(w[0], w[1], &f);
-            total_err += seg.error;
-            heap.push(seg);
-        }
-        let mut converged = true;
-        while total_err > tol {
-            if heap.len() >= MAX_INTERVALS {
-                converged = false;
-                break;
-            }
-            let Some(worst) = heap.pop() else { break };
-            let mid = 0.5 * (worst.a + worst.b);
-            if !(mid > worst.a && mid < worst.b) {
-                heap.push(worst);
-                converged = false;
-                break;
-            }
-            let left = Segment::new(worst.a, mid, &f);
-            let right = Segment::new(mid, worst.b, &f);
-            total_err += left.error + right.error - worst.error;
-            heap.push(left);
-            heap.push(right);
-            if !total_err.is_finite() {
-                total_err = heap.iter().map(|p| p.error).sum();
-            }
-        }
-        // Re-sum from the pieces, smallest first, to shed the drift of the running sums.
-        let mut pieces: Vec<Segment> = heap.into_vec();
-        pieces.sort_by(|p, q| p.value.total_cmp(&q.value));
-        let value: f64 = pieces.iter().map(|p| p.value).sum();
-        let error: f64 = pieces.iter().map(|p| p.error).sum();
+        let (value, error, intervals, converged) = integrate_adaptive(|b| f.eval(b), &cuts, tol);
         Ok(ExactEstimate {
             value: if value.is_nan() { 0.0 } else { value.clamp(0.0, 1.0) },
             error,
-            intervals: pieces.len(),
+            intervals,
             converged: converged && error <= tol,
         })
     }
 }
 
+/// The χ² level beyond which the exact method, inside the tree, treats a
+/// feature's mass in the footprint as zero: `−2·ln(10⁻¹²)`, so at most 10⁻¹²
+/// of it is neglected.
+pub const FAR_LEVEL: f64 = 55.262_042_231_857_1;
+
 impl FootprintProbability for Exact {
     /// [`Exact::estimate`]'s value; an invalid Gaussian gives 0.
     fn probability(&self, g: &Gaussian2, sector: &Sector) -> f64 {
         self.estimate(g, sector).map_or(0.0, |e| e.value)
+    }
+
+    /// 0 when the [`FAR_LEVEL`] ellipse misses the footprint; else
+    /// [`Exact::estimate`] for one sector, [`crate::swept::union_estimate`]
+    /// for several sweeps.
+    fn swept_probability(&self, g: &Gaussian2, footprint: &Footprint) -> f64 {
+        if !footprint.ellipse_meets(g, FAR_LEVEL) {
+            return 0.0;
+        }
+        match footprint.as_single() {
+            Some(sector) => self.probability(g, sector),
+            None => crate::swept::union_estimate(self, g, footprint).map_or(0.0, |e| e.value),
+        }
+    }
+
+    fn negligible_beyond(&self) -> Option<f64> {
+        Some(FAR_LEVEL)
+    }
+
+    fn name(&self) -> &str {
+        "exact"
     }
 }
 
@@ -338,9 +331,52 @@ impl RadialIntegral {
     }
 }
 
+/// Global adaptive Gauss–Kronrod of `f` over the pieces `cuts` (sorted):
+/// bisect the piece with the largest error estimate until the summed
+/// estimate is below `tol`, [`MAX_INTERVALS`] pieces are reached or a piece
+/// cannot be split. Returns `(value, error, pieces, converged)`, the value
+/// re-summed smallest piece first.
+pub(crate) fn integrate_adaptive(f: impl Fn(f64) -> f64, cuts: &[f64], tol: f64) -> (f64, f64, usize, bool) {
+    let mut heap = BinaryHeap::with_capacity(cuts.len() * 4);
+    let mut total_err = 0.0;
+    for w in cuts.windows(2) {
+        let seg = Segment::new(w[0], w[1], &f);
+        total_err += seg.error;
+        heap.push(seg);
+    }
+    let mut converged = true;
+    while total_err > tol {
+        if heap.len() >= MAX_INTERVALS {
+            converged = false;
+            break;
+        }
+        let Some(worst) = heap.pop() else { break };
+        let mid = 0.5 * (worst.a + worst.b);
+        if !(mid > worst.a && mid < worst.b) {
+            heap.push(worst);
+            converged = false;
+            break;
+        }
+        let left = Segment::new(worst.a, mid, &f);
+        let right = Segment::new(mid, worst.b, &f);
+        total_err += left.error + right.error - worst.error;
+        heap.push(left);
+        heap.push(right);
+        if !total_err.is_finite() {
+            total_err = heap.iter().map(|p| p.error).sum();
+        }
+    }
+    // Re-sum from the pieces, smallest first, to shed the drift of the running sums.
+    let mut pieces: Vec<Segment> = heap.into_vec();
+    pieces.sort_by(|p, q| p.value.total_cmp(&q.value));
+    let value: f64 = pieces.iter().map(|p| p.value).sum();
+    let error: f64 = pieces.iter().map(|p| p.error).sum();
+    (value, error, pieces.len(), converged)
+}
+
 /// `erf(y) − erf(x)` for `x ≤ y`, by `erfc` when both have the same sign.
 #[inline]
-fn erf_diff(x: f64, y: f64) -> f64 {
+pub(crate) fn erf_diff(x: f64, y: f64) -> f64 {
     if x >= 0.0 {
         erfc(x) - erfc(y)
     } else if y <= 0.0 {
@@ -413,8 +449,8 @@ struct Segment {
 }
 
 impl Segment {
-    fn new(a: f64, b: f64, f: &RadialIntegral) -> Self {
-        let (value, error) = gauss_kronrod_15(|x| f.eval(x), a, b);
+    fn new(a: f64, b: f64, f: &impl Fn(f64) -> f64) -> Self {
+        let (value, error) = gauss_kronrod_15(f, a, b);
         let error = if error.is_nan() { f64::INFINITY } else { error };
         Self { a, b, value: if value.is_nan() { 0.0 } else { value }, error }
     }

@@ -36,7 +36,7 @@
 
 use crate::visibility::clamp_unit;
 use crate::{NiError, cov_entries, is_finite_gaussian};
-use naps_geometry::{Gaussian2, Pose2, Sector, Vec2, wrap_angle};
+use naps_geometry::{Footprint, Gaussian2, Pose2, Sector, Vec2, wrap_angle};
 use statrs::function::beta::checked_beta_reg;
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -169,6 +169,54 @@ impl ScanGrid {
                 }
             }
         }
+    }
+
+    /// One measurement over a swept footprint (robot at `pose` at the end of
+    /// the step): `s_c += 1` once for every cell whose centre lies in *any*
+    /// sweep's sector — a cell is scanned once per measurement, as a feature
+    /// is detected at most once per measurement. A single sector at the
+    /// robot is exactly [`ScanGrid::record_scan`].
+    pub fn record_swept(&mut self, pose: &Pose2, footprint: &Footprint) {
+        if let Some(sector) = footprint.as_single() {
+            return self.record_scan(pose, sector);
+        }
+        let poses = sweep_poses(pose, footprint);
+        let scans: Vec<ScanFootprint<'_>> =
+            poses.iter().filter_map(|p| self.scan_footprint(p, footprint.sector())).collect();
+        let mut cells: Vec<usize> = Vec::new();
+        for scan in &scans {
+            for j in scan.j_lo..=scan.j_hi {
+                for i in scan.i_lo..=scan.i_hi {
+                    if scan.covers(self, i, j) {
+                        cells.push(j * self.nx + i);
+                    }
+                }
+            }
+        }
+        cells.sort_unstable();
+        cells.dedup();
+        for c in cells {
+            if let Some(n) = self.counts.get_mut(c) {
+                *n = n.saturating_add(1);
+            }
+        }
+    }
+
+    /// ŝ_f as [`ScanGrid::weighted_scan_count`] would return it after
+    /// [`ScanGrid::record_swept`]`(pose, footprint)`, without modifying the
+    /// grid (a single sector: exactly [`ScanGrid::weighted_scan_count_with_scan`]).
+    pub fn weighted_scan_count_with_swept(&self, g: &Gaussian2, k: f64, pose: &Pose2, footprint: &Footprint) -> f64 {
+        if let Some(sector) = footprint.as_single() {
+            return self.weighted_scan_count_with_scan(g, k, pose, sector);
+        }
+        let poses = sweep_poses(pose, footprint);
+        let scans: Vec<ScanFootprint<'_>> =
+            poses.iter().filter_map(|p| self.scan_footprint(p, footprint.sector())).collect();
+        self.weighted_count_by(g, k, |i, j| {
+            let n = self.count(i, j);
+            let covered = i >= 0 && j >= 0 && scans.iter().any(|s| s.covers(self, i as usize, j as usize));
+            if covered { n.saturating_add(1) } else { n }
+        })
     }
 
     /// The cells [`ScanGrid::record_scan`] visits for one scan (`None`: it records nothing).
@@ -320,6 +368,11 @@ impl ScanGrid {
         }
         if den > 0.0 { (num / den).clamp(0.0, f64::from(u16::MAX)) } else { point_read() }
     }
+}
+
+/// The world poses of a footprint's sweeps for a robot at `pose`.
+fn sweep_poses(pose: &Pose2, footprint: &Footprint) -> Vec<Pose2> {
+    (0..footprint.apexes().len()).map(|i| pose.compose(&footprint.mount(i))).collect()
 }
 
 /// One scan's footprint on a grid: the cell ranges [`ScanGrid::record_scan`]

@@ -78,6 +78,7 @@
 pub mod exact;
 pub mod grid;
 pub mod monte_carlo;
+pub mod swept;
 pub mod visibility;
 
 pub use exact::{Exact, ExactEstimate};
@@ -85,7 +86,7 @@ pub use grid::{ScanGrid, grid_feature_term, grid_visibility, ln_not_confirmed_pr
 pub use monte_carlo::MonteCarlo;
 pub use visibility::{VisibilityFilter, ln_miss};
 
-use naps_geometry::{Gaussian2, GeometryError, Sector};
+use naps_geometry::{Footprint, Gaussian2, GeometryError, Sector};
 
 /// What can go wrong in this crate; every variant carries the values that caused it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -154,8 +155,9 @@ pub enum NiError {
     Geometry(#[from] GeometryError),
 }
 
-/// One interface for the two per-scan ways to compute `P_f`, the Gaussian
-/// mass of the sensor footprint ([`exact::Exact`], [`monte_carlo::MonteCarlo`]).
+/// One interface for the per-scan ways to compute `P_f`, the Gaussian mass
+/// of the sensed area ([`exact::Exact`], [`monte_carlo::MonteCarlo`], or a
+/// method of your own: the hypothesis tree calls only this trait).
 pub trait FootprintProbability {
     /// `P_f = ∫_{sector} N(x; g.mean, g.cov) dA` for a feature Gaussian `g`
     /// given in the *sensor frame* (sensor at the origin looking along +x).
@@ -163,6 +165,33 @@ pub trait FootprintProbability {
     /// The result is clamped to `[0, 1]` and never NaN; a Gaussian with
     /// non-finite entries gives 0 (no negative information).
     fn probability(&self, g: &Gaussian2, sector: &Sector) -> f64;
+
+    /// `P_f` over a swept footprint — the union of the sweeps' sectors —
+    /// for `g` in the robot's end-of-step frame. This is what the tree calls.
+    ///
+    /// The default is [`FootprintProbability::probability`] for a single
+    /// sector and the reference quadrature [`swept::union_estimate`] (at
+    /// tolerance 10⁻⁶) for several sweeps; a method with a cheaper union
+    /// overrides it. Same contract: in `[0, 1]`, never NaN.
+    fn swept_probability(&self, g: &Gaussian2, footprint: &Footprint) -> f64 {
+        match footprint.as_single() {
+            Some(sector) => self.probability(g, sector),
+            None => swept::union_estimate(&exact::Exact { tolerance: 1e-6 }, g, footprint).map_or(0.0, |e| e.value),
+        }
+    }
+
+    /// The χ² level `k` beyond which this method treats a feature as unseen:
+    /// if its `k`-ellipse misses the footprint, `swept_probability` is 0. A
+    /// caller may then skip the feature without asking (the tree's
+    /// prefilter does). `None` (the default): no such promise.
+    fn negligible_beyond(&self) -> Option<f64> {
+        None
+    }
+
+    /// A short name for reports.
+    fn name(&self) -> &str {
+        "custom"
+    }
 }
 
 impl<T: FootprintProbability + ?Sized> FootprintProbability for &T {
@@ -170,12 +199,32 @@ impl<T: FootprintProbability + ?Sized> FootprintProbability for &T {
     fn probability(&self, g: &Gaussian2, sector: &Sector) -> f64 {
         (**self).probability(g, sector)
     }
+    #[inline]
+    fn swept_probability(&self, g: &Gaussian2, footprint: &Footprint) -> f64 {
+        (**self).swept_probability(g, footprint)
+    }
+    fn negligible_beyond(&self) -> Option<f64> {
+        (**self).negligible_beyond()
+    }
+    fn name(&self) -> &str {
+        (**self).name()
+    }
 }
 
 impl<T: FootprintProbability + ?Sized> FootprintProbability for Box<T> {
     #[inline]
     fn probability(&self, g: &Gaussian2, sector: &Sector) -> f64 {
         (**self).probability(g, sector)
+    }
+    #[inline]
+    fn swept_probability(&self, g: &Gaussian2, footprint: &Footprint) -> f64 {
+        (**self).swept_probability(g, footprint)
+    }
+    fn negligible_beyond(&self) -> Option<f64> {
+        (**self).negligible_beyond()
+    }
+    fn name(&self) -> &str {
+        (**self).name()
     }
 }
 

@@ -64,7 +64,7 @@
 //! side for a gate: it only costs a count.
 
 use crate::{FootprintProbability, NiError, cov_entries, is_finite_gaussian};
-use naps_geometry::{Gaussian2, Sector, Vec2, chi2_quantile};
+use naps_geometry::{Footprint, Gaussian2, Sector, Vec2, chi2_quantile};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
@@ -267,6 +267,56 @@ impl FootprintProbability for MonteCarlo {
             return 1.0;
         }
         (self.count_in_sector(g, sector) as f64 / n as f64).clamp(0.0, 1.0)
+    }
+
+    /// One sector: [`FootprintProbability::probability`]. Several sweeps: 0
+    /// when the gate ellipse misses every sweep's sector, 1 when every mapped
+    /// point lies in one sweep's sector, else the fraction of mapped points
+    /// in any sweep's sector ([`MonteCarlo::count_in_footprint`]).
+    fn swept_probability(&self, g: &Gaussian2, footprint: &Footprint) -> f64 {
+        if let Some(sector) = footprint.as_single() {
+            return self.probability(g, sector);
+        }
+        let sector = footprint.sector();
+        let shifted = |a: &Vec2| Gaussian2::new_unchecked(g.mean - a, g.cov);
+        if !footprint.apexes().iter().any(|a| self.passes_gate(&shifted(a), sector)) {
+            return 0.0;
+        }
+        if footprint.apexes().iter().any(|a| self.all_points_inside(&shifted(a), sector)) {
+            return 1.0;
+        }
+        let n = self.zx.len().max(1);
+        (self.count_in_footprint(g, footprint) as f64 / n as f64).clamp(0.0, 1.0)
+    }
+
+    fn negligible_beyond(&self) -> Option<f64> {
+        Some(self.gate)
+    }
+
+    fn name(&self) -> &str {
+        "monte_carlo"
+    }
+}
+
+impl MonteCarlo {
+    /// The number of mapped points `μ + L·z_i` in any sweep's sector of the
+    /// footprint, ungated (0 for a Gaussian with non-finite entries). With a
+    /// single sector at the origin it is [`MonteCarlo::count_in_sector`].
+    pub fn count_in_footprint(&self, g: &Gaussian2, footprint: &Footprint) -> usize {
+        if !is_finite_gaussian(g) {
+            return 0;
+        }
+        let l = g.cholesky_psd();
+        let (l11, l21, l22) = (l[(0, 0)], l[(1, 0)], l[(1, 1)]);
+        let sector = footprint.sector();
+        self.zx
+            .iter()
+            .zip(&self.zy)
+            .filter(|&(&x, &y)| {
+                let p = Vec2::new(g.mean[0] + l11 * x, g.mean[1] + (l21 * x + l22 * y));
+                footprint.apexes().iter().any(|a| sector.contains_local(&(p - a)))
+            })
+            .count()
     }
 }
 

@@ -67,8 +67,14 @@ pub struct RobotConfig {
     pub max_step: f64,
     /// Largest turn per step, degrees.
     pub max_turn_deg: f64,
-    /// Odometry noise σ of `(x, y, θ)` per step: metres, metres, degrees.
+    /// How the odometry noise scales with the step.
+    pub odometry_model: OdometryModel,
+    /// `per_step`: odometry noise σ of `(x, y, θ)` per step: metres, metres, degrees.
     pub odometry_sigma: [f64; 3],
+    /// `per_distance`: σ of `(x, y, θ)` per metre of advance: m, m, deg (variances add with distance).
+    pub odometry_sigma_per_metre: [f64; 3],
+    /// `per_distance`: σ of `(x, y, θ)` per 90° of turn: m, m, deg (variances add with the angle).
+    pub odometry_sigma_per_turn: [f64; 3],
     /// σ of the initial pose `(E, N, θ)`: metres, metres, degrees.
     pub initial_sigma: [f64; 3],
     /// Initial-σ coefficient multiplying `initial_sigma` (Figure 4-6).
@@ -85,8 +91,12 @@ pub struct SensorConfig {
     pub half_angle_deg: f64,
     /// Range noise σ_r, metres.
     pub sigma_range: f64,
+    /// Range noise growing with range: `σ_r(r)² = sigma_range² + (c·r)²`, `c` in m/m.
+    pub sigma_range_per_metre: f64,
     /// Bearing noise σ_b, degrees.
     pub sigma_bearing_deg: f64,
+    /// `k`, sweeps of the sector along each step that make one measurement (1 = the end pose only).
+    pub sweeps: usize,
 }
 
 /// The multi-hypothesis EKF (SPEC §5–6).
@@ -105,6 +115,10 @@ pub struct EstimatorConfig {
     pub min_score: f64,
     /// Whether `N_f` also counts matches to features the hypothesis created.
     pub count_created_matches: bool,
+    /// The scale of the distance term `D`.
+    pub distance: Distance,
+    /// Whether `λ·N_f` pays every match or each feature's first match.
+    pub match_reward: MatchReward,
     /// Most joint assignments enumerated per hypothesis and scan; the rest of
     /// that hypothesis' children are not built (a counted diagnostic).
     pub max_assignments: usize,
@@ -150,6 +164,8 @@ pub struct MissionConfig {
     pub waypoint_spacing: f64,
     /// How far the survey leaves the field, in units of the spacing.
     pub survey_overshoot: f64,
+    /// East shift of both survey legs, in units of the spacing (0: legs between columns; 0.5: over them).
+    pub survey_offset: f64,
     /// Largest advance per step while seeking, metres.
     pub seek_max_step: f64,
     /// Seek steps allowed.
@@ -180,6 +196,66 @@ pub enum NiState {
     Posterior,
     /// After the prediction, before the update.
     Prior,
+}
+
+/// How the odometry noise scales with a step (docs/MODEL.md, "odometry").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OdometryModel {
+    /// One `Q` per step, whatever its length.
+    PerStep,
+    /// Variances per metre of advance plus per 90° of turn (the base simulator's form).
+    PerDistance,
+}
+
+/// The scale of the distance term `D` (docs/MODEL.md, "the distance D").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Distance {
+    /// `D = νᵀS⁻¹ν` (the base simulator's `mahalanobis.m`).
+    Squared,
+    /// `D = ½·νᵀS⁻¹ν`.
+    HalfSquared,
+}
+
+/// How the match reward counts (docs/MODEL.md, "match reward").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MatchReward {
+    /// Every matched measurement of every step.
+    PerMatch,
+    /// Each distinct feature once over a hypothesis' history.
+    PerFeature,
+}
+
+impl OdometryModel {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            OdometryModel::PerStep => "per_step",
+            OdometryModel::PerDistance => "per_distance",
+        }
+    }
+}
+
+impl Distance {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Distance::Squared => "squared",
+            Distance::HalfSquared => "half_squared",
+        }
+    }
+}
+
+impl MatchReward {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            MatchReward::PerMatch => "per_match",
+            MatchReward::PerFeature => "per_feature",
+        }
+    }
 }
 
 /// The mission plan [4.1.1, 4.3.3].
@@ -230,11 +306,23 @@ impl Plan {
 }
 
 impl RobotConfig {
-    /// The odometry covariance `Q = diag(σ_x², σ_y², σ_θ²)` per step, θ in radians.
-    pub fn odometry_cov(&self) -> Mat3 {
-        let [x, y, t] = self.odometry_sigma;
-        let t = t.to_radians();
-        Mat3::from_diagonal(&naps_geometry::Vec3::new(x * x, y * y, t * t))
+    /// The odometry covariance `Q = diag(σ_x², σ_y², σ_θ²)` (m², m², rad²) of
+    /// a step "turn `phi` radians, then advance `delta` metres": `per_step`,
+    /// the same for every step; `per_distance`,
+    /// `Q = (δ/1 m)·diag(σ_metre²) + (|φ|/90°)·diag(σ_turn²)`.
+    pub fn odometry_cov(&self, phi: f64, delta: f64) -> Mat3 {
+        let diag = |[x, y, t]: [f64; 3], w: f64| {
+            let t = t.to_radians();
+            naps_geometry::Vec3::new(w * x * x, w * y * y, w * t * t)
+        };
+        match self.odometry_model {
+            OdometryModel::PerStep => Mat3::from_diagonal(&diag(self.odometry_sigma, 1.0)),
+            OdometryModel::PerDistance => {
+                let along = diag(self.odometry_sigma_per_metre, delta.abs());
+                let turn = diag(self.odometry_sigma_per_turn, phi.abs() / std::f64::consts::FRAC_PI_2);
+                Mat3::from_diagonal(&(along + turn))
+            }
+        }
     }
 
     /// The initial pose covariance `diag((s·σ_E)², (s·σ_N)², (s·σ_θ)²)`,
@@ -382,24 +470,6 @@ fn optional_key(path: &[String]) -> Option<&'static OptionalKey> {
     }
 }
 
-fn float(v: f64) -> Value {
-    Value::Float(v)
-}
-
-fn int(v: impl TryInto<i64>) -> Value {
-    // Values beyond i64 cannot be written in TOML; they only occur in configurations
-    // that `validate` rejects, and are written saturated.
-    Value::Integer(v.try_into().unwrap_or(i64::MAX))
-}
-
-fn floats(v: &[f64]) -> Value {
-    Value::Array(v.iter().copied().map(Value::Float).collect())
-}
-
-fn string(s: &str) -> Value {
-    Value::String(s.to_string())
-}
-
 impl Config {
     /// The baseline: `fixtures/baseline.toml`, embedded at compile time
     /// (Table 4.1 of the thesis and the SPEC's choices).
@@ -407,65 +477,6 @@ impl Config {
         static BASELINE: LazyLock<Config> =
             LazyLock::new(|| toml::from_str::<Config>(BASELINE_TOML).unwrap_or_else(|_| Config::table_4_1()));
         BASELINE.clone()
-    }
-
-    /// The baseline written out in code: the fallback of [`Config::baseline`]
-    /// should the embedded file fail to parse, which the crate's tests rule
-    /// out (they assert that the file parses to exactly this value).
-    pub(crate) fn table_4_1() -> Config {
-        Config {
-            world: WorldConfig {
-                rows: 4,
-                cols: 4,
-                spacing: 10.0,
-                offset: 0.0,
-                feature_sigma_e: 1.0,
-                feature_sigma_n: 1.0,
-                visibility: 0.9,
-                clutter_rate: 0.0,
-                target: None,
-            },
-            robot: RobotConfig {
-                max_step: 4.0,
-                max_turn_deg: 90.0,
-                odometry_sigma: [0.10, 0.10, 1.0],
-                initial_sigma: [4.0, 8.0, 2.0],
-                initial_sigma_scale: 1.0,
-            },
-            sensor: SensorConfig { range: 20.0, half_angle_deg: 11.25, sigma_range: 0.03, sigma_bearing_deg: 0.125 },
-            estimator: EstimatorConfig {
-                max_hypotheses: 30,
-                bhattacharyya_threshold: 0.729,
-                match_weight: 12.0,
-                gate_probability: 0.95,
-                min_score: -10000.0,
-                count_created_matches: false,
-                max_assignments: 4096,
-            },
-            negative_info: NegativeInfoConfig {
-                method: NiMethod::MonteCarlo,
-                prior_visibility: 0.9,
-                iir_gain: 0.1,
-                ellipse_probability: 0.95,
-                mc_points: 128,
-                mc_seed: 20110509,
-                exact_tolerance: 1e-6,
-                grid_cell: 1.0,
-                grid_confirm_detections: 1,
-                grid_prior_scans: 10.0,
-                min_miss_probability: 1e-9,
-                evaluate_on: NiState::Posterior,
-            },
-            mission: MissionConfig {
-                plan: Plan::Standard,
-                waypoint_spacing: 3.0,
-                survey_overshoot: 1.5,
-                seek_max_step: 2.0,
-                seek_max_steps: 40,
-                arrive_radius: 0.25,
-                success_radius: 1.5,
-            },
-        }
     }
 
     /// Parses `text` (TOML) and merges it over the baseline, then validates.
@@ -512,239 +523,6 @@ impl Config {
         Config::from_toml_str(&text, &path.display().to_string())
     }
 
-    /// Every key with its value and comment, in canonical order.
-    pub fn keys(&self) -> Vec<ConfigKey> {
-        let w = &self.world;
-        let r = &self.robot;
-        let s = &self.sensor;
-        let e = &self.estimator;
-        let n = &self.negative_info;
-        let m = &self.mission;
-        let k = |table, key, value, comment| ConfigKey { table, key, value, comment };
-        let mut keys = vec![
-            k(
-                "world",
-                "rows",
-                int(w.rows),
-                "rows of the a-priori grid, along North [Table 4.1: a 4 × 4 field, Fig. 4-1]",
-            ),
-            k("world", "cols", int(w.cols), "columns of the a-priori grid, along East [Table 4.1]"),
-            k("world", "spacing", float(w.spacing), "m, distance d between neighbouring nodes [Table 4.1]"),
-            k(
-                "world",
-                "offset",
-                float(w.offset),
-                "× spacing, D_offset: each node moved by offset·d in a uniform direction [Table 4.1; Fig. 4-4 sweeps 0…0.6]",
-            ),
-            k(
-                "world",
-                "feature_sigma_e",
-                float(w.feature_sigma_e),
-                "m, a-priori σ_E (East–West) of every feature; true f_k ~ N(m_k, diag(σ_E², σ_N²)) [Table 4.1]",
-            ),
-            k(
-                "world",
-                "feature_sigma_n",
-                float(w.feature_sigma_n),
-                "m, a-priori σ_N (North–South) of every feature [Table 4.1; Fig. 4-8 sweeps both 0…2]",
-            ),
-            k(
-                "world",
-                "visibility",
-                float(w.visibility),
-                "probability v that a feature in the footprint is detected on a scan [Table 4.1; Fig. 4-2 sweeps 0…1]",
-            ),
-            k(
-                "world",
-                "clutter_rate",
-                float(w.clutter_rate),
-                "mean spurious detections per scan, uniform over the footprint [choice] SPEC §2: extension, the thesis has none",
-            ),
-            k("robot", "max_step", float(r.max_step), "m, largest advance per step [Table 4.1]"),
-            k("robot", "max_turn_deg", float(r.max_turn_deg), "deg, largest turn per step [Table 4.1]"),
-            k(
-                "robot",
-                "odometry_sigma",
-                floats(&r.odometry_sigma),
-                "[m, m, deg], odometry noise σ of (x, y, θ) per step, Q = diag(σ²) [choice] SPEC §3: the thesis gives none",
-            ),
-            k(
-                "robot",
-                "initial_sigma",
-                floats(&r.initial_sigma),
-                "[m, m, deg], σ of the initial pose (East–West, North–South, heading) [Table 4.1]",
-            ),
-            k(
-                "robot",
-                "initial_sigma_scale",
-                float(r.initial_sigma_scale),
-                "×, initial-σ coefficient multiplying initial_sigma [Fig. 4-6 sweeps 0…2.2]",
-            ),
-            k("sensor", "range", float(s.range), "m, footprint radius R [Table 4.1]"),
-            k(
-                "sensor",
-                "half_angle_deg",
-                float(s.half_angle_deg),
-                "deg, footprint half-angle [choice] SPEC §4: Table 4.1's 'sensor angle π/8' read as the full field of view (calibration, docs/MODEL.md)",
-            ),
-            k("sensor", "sigma_range", float(s.sigma_range), "m, range noise σ_r [Table 4.1]"),
-            k("sensor", "sigma_bearing_deg", float(s.sigma_bearing_deg), "deg, bearing noise σ_b [Table 4.1]"),
-            k("estimator", "max_hypotheses", int(e.max_hypotheses), "H, hypotheses kept after pruning [Table 4.1]"),
-            k(
-                "estimator",
-                "bhattacharyya_threshold",
-                float(e.bhattacharyya_threshold),
-                "χ_B: prune a hypothesis whose pose BC with a better one exceeds this [Table 4.1: 0.9³]",
-            ),
-            k(
-                "estimator",
-                "match_weight",
-                float(e.match_weight),
-                "λ, score per measurement matched to an a-priori feature [Table 4.1; Fig. 4-7 sweeps 0…24]",
-            ),
-            k(
-                "estimator",
-                "gate_probability",
-                float(e.gate_probability),
-                "probability of the individual (χ²₂) and joint (χ²₂ₖ) compatibility gates [thesis §4.1.2: 95%]",
-            ),
-            k(
-                "estimator",
-                "min_score",
-                float(e.min_score),
-                "prune hypotheses whose cumulative score is below this [choice] SPEC §6: 'very low, rarely active' (§4.1.2)",
-            ),
-            k(
-                "estimator",
-                "count_created_matches",
-                Value::Boolean(e.count_created_matches),
-                "true | false: N_f also counts matches to created features [choice] SPEC §6: §3.7 counts the a-priori map only",
-            ),
-            k(
-                "estimator",
-                "max_assignments",
-                int(e.max_assignments),
-                "most joint assignments enumerated per hypothesis and scan, a safety cap counted when hit [choice] SPEC §6: the thesis enumerates all",
-            ),
-            k(
-                "negative_info",
-                "method",
-                string(n.method.as_str()),
-                "\"exact\" | \"monte_carlo\" | \"grid\": how P_f is computed [choice] SPEC §7: Monte Carlo is the thesis' main method (§3.3.2)",
-            ),
-            k(
-                "negative_info",
-                "prior_visibility",
-                float(n.prior_visibility),
-                "v_ap, a-priori visibility the estimates start from [thesis §3.3.2; Fig. 4-2 series 'NAPS, v_ap = 0.9']",
-            ),
-            k(
-                "negative_info",
-                "iir_gain",
-                float(n.iir_gain),
-                "a, gain of the visibility filter v̂ ← a·y + (1−a)·v̂ [SPEC §7, thesis eq. 3.15]",
-            ),
-            k(
-                "negative_info",
-                "ellipse_probability",
-                float(n.ellipse_probability),
-                "mass of the ellipse that must meet the footprint before P_f is integrated [thesis §3.3.2: 95%]",
-            ),
-            k(
-                "negative_info",
-                "mc_points",
-                int(n.mc_points),
-                "N, points of the fixed standard-normal set of the Monte Carlo integral [choice] SPEC §7: the thesis gives no number",
-            ),
-            k(
-                "negative_info",
-                "mc_seed",
-                int(n.mc_seed),
-                "seed of the fixed Monte Carlo point set, the same for every mission [choice] SPEC §7: a precomputed set (§3.3.2)",
-            ),
-            k(
-                "negative_info",
-                "exact_tolerance",
-                float(n.exact_tolerance),
-                "absolute tolerance of the exact quadrature of P_f [choice] SPEC §7",
-            ),
-            k("negative_info", "grid_cell", float(n.grid_cell), "m, cell size of the scan-count grid [choice] SPEC §7"),
-            k(
-                "negative_info",
-                "grid_confirm_detections",
-                int(n.grid_confirm_detections),
-                "n_d, detections that confirm a feature in the grid method [choice] SPEC §7 (n_d = 1 gives ŝ·ln(1−v))",
-            ),
-            k(
-                "negative_info",
-                "grid_prior_scans",
-                float(n.grid_prior_scans),
-                "scans' worth of weight behind prior_visibility in the grid method's estimate d_f/ŝ_f [choice] SPEC §7: v̂ is undefined before a scan",
-            ),
-            k(
-                "negative_info",
-                "min_miss_probability",
-                float(n.min_miss_probability),
-                "floor of 1 − v̂·P_f inside the logarithm, so ln stays finite as v̂·P_f → 1 [choice] SPEC §7",
-            ),
-            k(
-                "negative_info",
-                "evaluate_on",
-                string(n.evaluate_on.as_str()),
-                "\"posterior\" | \"prior\": C_neg on the estimate after or before this step's update [choice] SPEC §7",
-            ),
-            k(
-                "mission",
-                "plan",
-                string(m.plan.as_str()),
-                "\"standard\" | \"greedy_if_see_target\" | \"direct_greedy\" [thesis §4.1.1, §4.3.3; Fig. 4-5]",
-            ),
-            k(
-                "mission",
-                "waypoint_spacing",
-                float(m.waypoint_spacing),
-                "m, arc length between survey waypoints [choice] SPEC §3: the 'trajectory step', below max_step so the robot catches up",
-            ),
-            k(
-                "mission",
-                "survey_overshoot",
-                float(m.survey_overshoot),
-                "× spacing, how far the survey leaves the field north and south; the nominal start is as far south [SPEC §3]",
-            ),
-            k(
-                "mission",
-                "seek_max_step",
-                float(m.seek_max_step),
-                "m, largest advance per step while seeking the target [choice] SPEC §3: the 'reduced homing speed' (§4.1.1)",
-            ),
-            k(
-                "mission",
-                "seek_max_steps",
-                int(m.seek_max_steps),
-                "seek steps before the mission ends [choice] SPEC §3: 'a limited amount of steps' (§4.1.1)",
-            ),
-            k(
-                "mission",
-                "arrive_radius",
-                float(m.arrive_radius),
-                "m, seeking ends when the ML hypothesis puts the robot this close to the target [choice] SPEC §3",
-            ),
-            k(
-                "mission",
-                "success_radius",
-                float(m.success_radius),
-                "m, d_s: success when the true robot ends this close to the true target [Table 4.1]",
-            ),
-        ];
-        // Optional keys, when present, follow the last key of their table.
-        if let Some(t) = w.target {
-            let o = &OPTIONAL_KEYS[0];
-            let at = keys.iter().rposition(|key| key.table == o.table).map_or(keys.len(), |i| i + 1);
-            keys.insert(at, k(o.table, o.key, int(t), o.comment));
-        }
-        keys
-    }
-
     /// The configuration as a TOML table tree (the canonical key set).
     pub fn to_table(&self) -> Table {
         let mut root = Table::new();
@@ -764,7 +542,7 @@ impl Config {
         let mut out = String::new();
         out.push_str("# NAPS configuration (canonical form, written by `naps config --print`).\n");
         out.push_str("# Sources: 'Table 4.1' = baseline of McClelland (2011); '[choice]' = a value the thesis\n");
-        out.push_str("# does not give, chosen in SPEC.md (listed in docs/MODEL.md). A file may name only\n");
+        out.push_str("# does not give, chosen and justified in docs/MODEL.md. A file may name only\n");
         out.push_str("# the keys it changes: it is merged over this baseline.\n");
         let keys = self.keys();
         for (table, heading) in TABLES {

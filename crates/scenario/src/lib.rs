@@ -57,14 +57,16 @@
 
 mod config;
 mod error;
+mod keys;
 pub mod rng;
 mod text;
 mod validate;
 mod world;
 
 pub use config::{
-    BASELINE_TOML, Config, ConfigKey, EstimatorConfig, MissionConfig, NegativeInfoConfig, NiMethod, NiState,
-    OPTIONAL_KEYS, OptionalKey, Plan, RobotConfig, SensorConfig, TABLES, WorldConfig, fnv1a64,
+    BASELINE_TOML, Config, ConfigKey, Distance, EstimatorConfig, MatchReward, MissionConfig, NegativeInfoConfig,
+    NiMethod, NiState, OPTIONAL_KEYS, OdometryModel, OptionalKey, Plan, RobotConfig, SensorConfig, TABLES, WorldConfig,
+    fnv1a64,
 };
 pub use error::{ConfigError, Location};
 pub use rng::{MissionSeed, Purpose, poisson, standard_normal, uniform_index, uniform01};

@@ -79,9 +79,20 @@ fn baseline_round_trips_through_toml() {
 #[test]
 fn derived_quantities() {
     let c = base();
-    let q = c.robot.odometry_cov();
+    // Per distance (the base simulator's form): a 4 m advance after a 45° turn
+    // adds 4 × (0.01 m, 0.01 m, 2°)² and ½ × (0.03 m, 0.03 m, 2.5°)².
+    let q = c.robot.odometry_cov(std::f64::consts::FRAC_PI_4, 4.0);
+    let var_xy = 4.0 * 0.01f64.powi(2) + 0.5 * 0.03f64.powi(2);
+    let var_t = 4.0 * 2f64.to_radians().powi(2) + 0.5 * 2.5f64.to_radians().powi(2);
+    assert!((q[(0, 0)] - var_xy).abs() < 1e-17 && (q[(1, 1)] - var_xy).abs() < 1e-17);
+    assert!((q[(2, 2)] - var_t).abs() < 1e-17);
+    assert_eq!(c.robot.odometry_cov(0.0, 0.0), naps_geometry::Mat3::zeros());
+    // Per step: the same Q whatever the step.
+    let per_step = c.with_override("robot.odometry_model", Value::String("per_step".into())).unwrap();
+    let q = per_step.robot.odometry_cov(1.0, 0.5);
     assert!((q[(0, 0)] - 0.01).abs() < 1e-15 && (q[(1, 1)] - 0.01).abs() < 1e-15);
     assert!((q[(2, 2)] - (1f64.to_radians()).powi(2)).abs() < 1e-18);
+    assert_eq!(per_step.robot.odometry_cov(0.0, 4.0), q);
     let p = c.robot.initial_cov();
     assert_eq!((p[(0, 0)], p[(1, 1)]), (16.0, 64.0));
     assert!((p[(2, 2)] - (2f64.to_radians()).powi(2)).abs() < 1e-18);
@@ -90,7 +101,7 @@ fn derived_quantities() {
     assert_eq!(scaled.robot.initial_cov()[(1, 1)], 256.0);
     assert!((c.robot.max_turn() - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
     let sector = c.sensor.sector().unwrap();
-    assert!((sector.half_angle() - std::f64::consts::PI / 16.0).abs() < 1e-15);
+    assert!((sector.half_angle() - std::f64::consts::PI / 8.0).abs() < 1e-15);
     assert_eq!(sector.range(), 20.0);
     let r = c.sensor.noise_cov();
     assert!((r[(0, 0)] - 0.0009).abs() < 1e-15);

@@ -142,6 +142,8 @@ impl Config {
         positive_length("robot.max_step", r.max_step)?;
         within("robot.max_turn_deg", r.max_turn_deg, 0.0, 180.0, true, false)?;
         each("robot.odometry_sigma", &r.odometry_sigma, non_negative_length)?;
+        each("robot.odometry_sigma_per_metre", &r.odometry_sigma_per_metre, non_negative_length)?;
+        each("robot.odometry_sigma_per_turn", &r.odometry_sigma_per_turn, non_negative_length)?;
         each("robot.initial_sigma", &r.initial_sigma, non_negative_length)?;
         non_negative("robot.initial_sigma_scale", r.initial_sigma_scale)?;
         closed("robot.initial_sigma_scale", r.initial_sigma_scale, 0.0, 100.0)?;
@@ -159,6 +161,8 @@ impl Config {
             ));
         }
         positive_length("sensor.sigma_range", s.sigma_range)?;
+        non_negative_length("sensor.sigma_range_per_metre", s.sigma_range_per_metre)?;
+        int_within("sensor.sweeps", u(s.sweeps), 1, naps_geometry::footprint::MAX_SWEEPS as u64)?;
         positive_length("sensor.sigma_bearing_deg", s.sigma_bearing_deg)?;
 
         let e = &self.estimator;
@@ -199,6 +203,7 @@ impl Config {
         let m = &self.mission;
         positive_length("mission.waypoint_spacing", m.waypoint_spacing)?;
         non_negative("mission.survey_overshoot", m.survey_overshoot)?;
+        closed("mission.survey_offset", m.survey_offset, -10.0, 10.0)?;
         positive_length("mission.seek_max_step", m.seek_max_step)?;
         int_at_most("mission.seek_max_steps", u(m.seek_max_steps), 100_000)?;
         positive_length("mission.arrive_radius", m.arrive_radius)?;
@@ -246,7 +251,10 @@ impl Config {
         // bounds above guarantee it; this names the key should they change).
         let variances: [(&str, Vec<f64>); 4] = [
             ("robot.initial_sigma", self.robot.initial_cov().as_slice().to_vec()),
-            ("robot.odometry_sigma", self.robot.odometry_cov().as_slice().to_vec()),
+            (
+                "robot.odometry_sigma",
+                self.robot.odometry_cov(self.robot.max_turn(), self.robot.max_step).as_slice().to_vec(),
+            ),
             ("world.feature_sigma_e", self.world.feature_cov().as_slice().to_vec()),
             ("sensor.sigma_range", self.sensor.noise_cov().as_slice().to_vec()),
         ];

@@ -73,13 +73,14 @@ pub fn prior_means(config: &Config, rng: &mut impl Rng) -> Vec<Vec2> {
         .collect()
 }
 
-/// The four corners of the standard survey (SPEC §3): with
-/// `x_m = (cols−1)·d/2`, `o = survey_overshoot·d`, `y_max = (rows−1)·d`,
-/// `P0 = (x_m, −o)`, `P1 = (x_m, y_max + o)`, `P2 = (x_m − d, y_max + o)`,
-/// `P3 = (x_m − d, −o)`: north through the middle, one column west, south.
+/// The four corners of the standard survey (docs/MODEL.md, "plans"): with
+/// `x_m = (cols−1)·d/2 + survey_offset·d`, `o = survey_overshoot·d`,
+/// `y_max = (rows−1)·d`, `P0 = (x_m, −o)`, `P1 = (x_m, y_max + o)`,
+/// `P2 = (x_m − d, y_max + o)`, `P3 = (x_m − d, −o)`: north through the
+/// middle (shifted east by the offset), one column west, south.
 pub fn survey_corners(config: &Config) -> [Vec2; 4] {
     let d = config.world.spacing;
-    let xm = config.world.cols.saturating_sub(1) as f64 * d / 2.0;
+    let xm = config.world.cols.saturating_sub(1) as f64 * d / 2.0 + config.mission.survey_offset * d;
     let o = config.mission.survey_overshoot * d;
     let ymax = config.world.rows.saturating_sub(1) as f64 * d;
     [Vec2::new(xm, -o), Vec2::new(xm, ymax + o), Vec2::new(xm - d, ymax + o), Vec2::new(xm - d, -o)]
@@ -143,7 +144,8 @@ pub fn nominal_start(config: &Config) -> Pose2 {
 /// sonar's reach beyond it, and the largest displacement of an a-priori node).
 pub fn field_bounds(config: &Config) -> (Vec2, Vec2) {
     let d = config.world.spacing;
-    let margin = (config.mission.survey_overshoot + config.world.offset) * d + config.sensor.range;
+    let margin = (config.mission.survey_overshoot + config.world.offset + config.mission.survey_offset.abs()) * d
+        + config.sensor.range;
     let xmax = config.world.cols.saturating_sub(1) as f64 * d;
     let ymax = config.world.rows.saturating_sub(1) as f64 * d;
     (Vec2::new(-margin, -margin), Vec2::new(xmax + margin, ymax + margin))

@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used, dead_code)]
 
 use naps_geometry::{Mat2, Sector};
-use naps_hypotheses::{MatchCount, NiMethod, NiSettings, NiState, Scorer, TreeConfig};
+use naps_hypotheses::{DistanceScale, MatchCount, MatchReward, NiMethod, NiSettings, NiState, Scorer, TreeConfig};
 
 /// The sonar's measurement noise `R` (σ_r 0.03 m, σ_b 0.125°).
 pub fn noise() -> Mat2 {
@@ -31,5 +31,8 @@ pub fn config(scorer: Scorer, method: NiMethod, measurement_noise: Mat2) -> Tree
             evaluate_on: NiState::Posterior,
         },
         max_assignments: 4096,
+        distance: DistanceScale::HalfSquared,
+        match_reward: MatchReward::PerMatch,
+        range_noise_per_metre: 0.0,
     }
 }

@@ -1,0 +1,158 @@
+//! The reference `P_f` over a swept footprint: the Gaussian mass of the
+//! union of the sweeps' sectors, by quadrature to an absolute tolerance
+//! (docs/MODEL.md, "swept footprint").
+//!
+//! Every sweep looks along the robot's x-axis, so each sector is convex in
+//! `x` for a fixed `y`: at height `η = y − a_y` above its apex `a` a sector
+//! of range `R` and half-angle `α` holds the `x` with
+//!
+//! ```text
+//! a_x + max(−√(R² − η²), |η|·cot α)  ≤  x  ≤  a_x + √(R² − η²),      |η| ≤ R
+//! ```
+//!
+//! (`|η|·cot α` is the edge line, `√(R² − η²)` the arc; for `α ≤ π/2` the
+//! slice is empty beyond `|η| = R·sin α`). The union's slice is the union of
+//! these `k` intervals, merged after sorting. With the feature's Gaussian
+//! written as `y ~ N(μ_y, σ_yy)` and `x | y ~ N(m(y), s²)`,
+//! `m(y) = μ_x + (σ_xy/σ_yy)(y − μ_y)`, `s² = det Σ/σ_yy`,
+//!
+//! ```text
+//! P = ∫ N(y; μ_y, σ_yy) · Σ_j [Φ((hi_j − m)/s) − Φ((lo_j − m)/s)] dy
+//! ```
+//!
+//! — one dimension of quadrature, the other in closed form (`erf`). The `y`
+//! range is clipped to `μ_y ± 10σ_y` (the mass outside is below 2·10⁻²³) and
+//! cut at every kink of the slice (each apex's `a_y`, `a_y ± R·sin α`,
+//! `a_y ± R`) and at `μ_y + σ_y·{0, ±½, ±1, ±2, ±4, ±8}`, then refined by the
+//! same global adaptive Gauss–Kronrod as [`crate::exact`]. A singular `Σ` is
+//! regularised as there (`Σ + ε·I`, `ε = (10⁻⁴·max(tol, 10⁻⁶)·ℓ)²`).
+//!
+//! This is an independent method from [`crate::exact::Exact`]'s polar
+//! quadrature: on a single sector the two agree to their tolerances, which
+//! the tests check, and that is what makes either a reference.
+
+use crate::exact::{Exact, ExactEstimate, diff_of_products, erf_diff, integrate_adaptive};
+use crate::{NiError, cov_entries, is_finite_gaussian};
+use naps_geometry::{Footprint, Gaussian2};
+use std::f64::consts::{FRAC_PI_2, PI, SQRT_2};
+
+/// The Gaussian mass of the footprint's union of sectors to absolute
+/// tolerance `exact.tolerance` (clamped as [`Exact::effective_tolerance`]).
+///
+/// # Errors
+/// [`NiError::InvalidGaussian`] as [`Exact::estimate`].
+pub fn union_estimate(exact: &Exact, g: &Gaussian2, footprint: &Footprint) -> Result<ExactEstimate, NiError> {
+    let invalid = |rule| NiError::InvalidGaussian {
+        rule,
+        mean: [g.mean[0], g.mean[1]],
+        cov: [g.cov[(0, 0)], g.cov[(0, 1)], g.cov[(1, 0)], g.cov[(1, 1)]],
+    };
+    if !is_finite_gaussian(g) {
+        return Err(invalid("non-finite entries"));
+    }
+    let tol = exact.effective_tolerance();
+    let (sxx, sxy, syy) = cov_entries(g);
+    let scale = sxx.abs() + syy.abs();
+    let det0 = diff_of_products(sxx, syy, sxy, sxy);
+    if sxx < -1e-9 * scale || syy < -1e-9 * scale || det0 < -1e-9 * scale * scale {
+        return Err(invalid("covariance not positive semi-definite"));
+    }
+    let sector = footprint.sector();
+    let (range, alpha) = (sector.range(), sector.half_angle());
+    let apexes = footprint.apexes();
+    let (mx, my) = (g.mean[0], g.mean[1]);
+    let reach = apexes.iter().map(|a| a.norm()).fold(0.0, f64::max);
+    let ell = range + reach + mx.hypot(my);
+    let delta = 1e-4 * tol.max(1e-6) * ell;
+    let eps = (delta * delta).max(f64::MIN_POSITIVE);
+    let (sxx, syy) = (sxx.max(0.0) + eps, syy.max(0.0) + eps);
+    let det = diff_of_products(sxx, syy, sxy, sxy).max(eps * eps);
+    let sy = syy.sqrt();
+    let slope = sxy / syy;
+    let s = (det / syy).sqrt();
+    let half_height = if alpha < FRAC_PI_2 { range * alpha.sin() } else { range };
+    let y_lo = apexes.iter().map(|a| a[1]).fold(f64::INFINITY, f64::min) - half_height;
+    let y_hi = apexes.iter().map(|a| a[1]).fold(f64::NEG_INFINITY, f64::max) + half_height;
+    let (lo, hi) = (y_lo.max(my - 10.0 * sy), y_hi.min(my + 10.0 * sy));
+    if !(lo < hi) {
+        return Ok(ExactEstimate { value: 0.0, error: 0.0, intervals: 0, converged: true });
+    }
+    let cot = alpha.cos() / alpha.sin();
+    let slice = Slice { apexes, range, cot, mx, my, slope, s, sy };
+    let mut cuts = vec![lo, hi];
+    for a in apexes {
+        for c in [a[1], a[1] - range * alpha.sin(), a[1] + range * alpha.sin(), a[1] - range, a[1] + range] {
+            cuts.push(c);
+        }
+    }
+    for k in [0.0, 0.5, -0.5, 1.0, -1.0, 2.0, -2.0, 4.0, -4.0, 8.0, -8.0] {
+        cuts.push(my + k * sy);
+    }
+    cuts.retain(|c| *c >= lo && *c <= hi);
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup_by(|b, a| *b - *a <= 4.0 * f64::EPSILON * (1.0 + a.abs()));
+    let (value, error, intervals, converged) = integrate_adaptive(|y| slice.eval(y), &cuts, tol);
+    Ok(ExactEstimate {
+        value: if value.is_nan() { 0.0 } else { value.clamp(0.0, 1.0) },
+        error,
+        intervals,
+        converged: converged && error <= tol,
+    })
+}
+
+/// The integrand: the density of `y` times the conditional mass of the slice.
+struct Slice<'a> {
+    apexes: &'a [naps_geometry::Vec2],
+    range: f64,
+    cot: f64,
+    mx: f64,
+    my: f64,
+    slope: f64,
+    s: f64,
+    sy: f64,
+}
+
+impl Slice<'_> {
+    fn eval(&self, y: f64) -> f64 {
+        let t = (y - self.my) / self.sy;
+        let density = (-0.5 * t * t).exp() / (self.sy * (2.0 * PI).sqrt());
+        if density == 0.0 {
+            return 0.0;
+        }
+        let mut intervals: [(f64, f64); naps_geometry::footprint::MAX_SWEEPS] =
+            [(0.0, 0.0); naps_geometry::footprint::MAX_SWEEPS];
+        let mut n = 0;
+        for a in self.apexes {
+            let eta = y - a[1];
+            if eta.abs() > self.range {
+                continue;
+            }
+            let arc = ((self.range - eta.abs()) * (self.range + eta.abs())).sqrt();
+            let lo = (-arc).max(eta.abs() * self.cot);
+            if lo <= arc {
+                intervals[n] = (a[0] + lo, a[0] + arc);
+                n += 1;
+            }
+        }
+        let intervals = &mut intervals[..n];
+        intervals.sort_by(|p, q| p.0.total_cmp(&q.0));
+        let m = self.mx + self.slope * (y - self.my);
+        let w = 1.0 / (self.s * SQRT_2);
+        let mut mass = 0.0;
+        let mut current: Option<(f64, f64)> = None;
+        for &(a, b) in intervals.iter() {
+            current = match current {
+                Some((c0, c1)) if a <= c1 => Some((c0, c1.max(b))),
+                Some((c0, c1)) => {
+                    mass += 0.5 * erf_diff((c0 - m) * w, (c1 - m) * w);
+                    Some((a, b))
+                }
+                None => Some((a, b)),
+            };
+        }
+        if let Some((c0, c1)) = current {
+            mass += 0.5 * erf_diff((c0 - m) * w, (c1 - m) * w);
+        }
+        density * mass.max(0.0)
+    }
+}

@@ -1,0 +1,384 @@
+//! The canonical key set: every configuration value with its TOML name,
+//! unit and source, in the order `naps config --print` writes them; and the
+//! baseline written out in code.
+
+use crate::config::*;
+use toml::Value;
+
+fn float(v: f64) -> Value {
+    Value::Float(v)
+}
+
+fn int(v: impl TryInto<i64>) -> Value {
+    // Values beyond i64 cannot be written in TOML; they only occur in configurations
+    // that `validate` rejects, and are written saturated.
+    Value::Integer(v.try_into().unwrap_or(i64::MAX))
+}
+
+fn floats(v: &[f64]) -> Value {
+    Value::Array(v.iter().copied().map(Value::Float).collect())
+}
+
+fn string(s: &str) -> Value {
+    Value::String(s.to_string())
+}
+
+impl Config {
+    /// The baseline written out in code: the fallback of [`Config::baseline`]
+    /// should the embedded file fail to parse, which the crate's tests rule
+    /// out (they assert that the file parses to exactly this value).
+    pub(crate) fn table_4_1() -> Config {
+        Config {
+            world: WorldConfig {
+                rows: 4,
+                cols: 4,
+                spacing: 10.0,
+                offset: 0.0,
+                feature_sigma_e: 1.0,
+                feature_sigma_n: 1.0,
+                visibility: 0.9,
+                clutter_rate: 0.0,
+                target: None,
+            },
+            robot: RobotConfig {
+                max_step: 4.0,
+                max_turn_deg: 90.0,
+                odometry_model: OdometryModel::PerDistance,
+                odometry_sigma: [0.10, 0.10, 1.0],
+                odometry_sigma_per_metre: [0.01, 0.01, 2.0],
+                odometry_sigma_per_turn: [0.03, 0.03, 2.5],
+                initial_sigma: [4.0, 8.0, 2.0],
+                initial_sigma_scale: 1.0,
+            },
+            sensor: SensorConfig {
+                range: 20.0,
+                half_angle_deg: 22.5,
+                sigma_range: 0.03,
+                sigma_range_per_metre: 0.0,
+                sigma_bearing_deg: 0.125,
+                sweeps: 4,
+            },
+            estimator: EstimatorConfig {
+                max_hypotheses: 30,
+                bhattacharyya_threshold: 0.729,
+                match_weight: 12.0,
+                gate_probability: 0.95,
+                min_score: -10000.0,
+                count_created_matches: false,
+                distance: Distance::Squared,
+                match_reward: MatchReward::PerMatch,
+                max_assignments: 4096,
+            },
+            negative_info: NegativeInfoConfig {
+                method: NiMethod::MonteCarlo,
+                prior_visibility: 0.9,
+                iir_gain: 0.1,
+                ellipse_probability: 0.95,
+                mc_points: 128,
+                mc_seed: 20110509,
+                exact_tolerance: 1e-6,
+                grid_cell: 1.0,
+                grid_confirm_detections: 1,
+                grid_prior_scans: 10.0,
+                min_miss_probability: 1e-9,
+                evaluate_on: NiState::Posterior,
+            },
+            mission: MissionConfig {
+                plan: Plan::Standard,
+                waypoint_spacing: 3.0,
+                survey_overshoot: 1.5,
+                survey_offset: 0.0,
+                seek_max_step: 2.0,
+                seek_max_steps: 40,
+                arrive_radius: 0.25,
+                success_radius: 1.5,
+            },
+        }
+    }
+
+    /// Every key with its value and comment, in canonical order.
+    pub fn keys(&self) -> Vec<ConfigKey> {
+        let w = &self.world;
+        let r = &self.robot;
+        let s = &self.sensor;
+        let e = &self.estimator;
+        let n = &self.negative_info;
+        let m = &self.mission;
+        let k = |table, key, value, comment| ConfigKey { table, key, value, comment };
+        let mut keys = vec![
+            k(
+                "world",
+                "rows",
+                int(w.rows),
+                "rows of the a-priori grid, along North [Table 4.1: a 4 × 4 field, Fig. 4-1]",
+            ),
+            k("world", "cols", int(w.cols), "columns of the a-priori grid, along East [Table 4.1]"),
+            k("world", "spacing", float(w.spacing), "m, distance d between neighbouring nodes [Table 4.1]"),
+            k(
+                "world",
+                "offset",
+                float(w.offset),
+                "× spacing, D_offset: each node moved by offset·d in a uniform direction [Table 4.1; Fig. 4-4 sweeps 0…0.6]",
+            ),
+            k(
+                "world",
+                "feature_sigma_e",
+                float(w.feature_sigma_e),
+                "m, a-priori σ_E (East–West) of every feature; true f_k ~ N(m_k, diag(σ_E², σ_N²)) [Table 4.1]",
+            ),
+            k(
+                "world",
+                "feature_sigma_n",
+                float(w.feature_sigma_n),
+                "m, a-priori σ_N (North–South) of every feature [Table 4.1; Fig. 4-8 sweeps both 0…2]",
+            ),
+            k(
+                "world",
+                "visibility",
+                float(w.visibility),
+                "probability v that a feature in the footprint is detected on a scan [Table 4.1; Fig. 4-2 sweeps 0…1]",
+            ),
+            k(
+                "world",
+                "clutter_rate",
+                float(w.clutter_rate),
+                "mean spurious detections per scan, uniform over the footprint [choice] docs/MODEL.md: extension, the thesis has none",
+            ),
+            k("robot", "max_step", float(r.max_step), "m, largest advance per step [Table 4.1]"),
+            k("robot", "max_turn_deg", float(r.max_turn_deg), "deg, largest turn per step [Table 4.1]"),
+            k(
+                "robot",
+                "odometry_model",
+                string(r.odometry_model.as_str()),
+                "\"per_distance\" | \"per_step\": how Q scales with a step [choice] docs/MODEL.md: the thesis gives none; per_distance is the base simulator's form (σ per 1 m step and per 90° turn)",
+            ),
+            k(
+                "robot",
+                "odometry_sigma",
+                floats(&r.odometry_sigma),
+                "[m, m, deg], per_step: odometry noise σ of (x, y, θ) per step, Q = diag(σ²) [choice] docs/MODEL.md",
+            ),
+            k(
+                "robot",
+                "odometry_sigma_per_metre",
+                floats(&r.odometry_sigma_per_metre),
+                "[m, m, deg], per_distance: σ of (x, y, θ) per metre of advance; variances add with distance [base simulator: 0.01 m, 0.01 m, 2° per 1 m step]",
+            ),
+            k(
+                "robot",
+                "odometry_sigma_per_turn",
+                floats(&r.odometry_sigma_per_turn),
+                "[m, m, deg], per_distance: σ of (x, y, θ) per 90° of turn; variances add with the angle [base simulator: 0.03 m, 0.03 m, 2.5° per 90° turn]",
+            ),
+            k(
+                "robot",
+                "initial_sigma",
+                floats(&r.initial_sigma),
+                "[m, m, deg], σ of the initial pose (East–West, North–South, heading) [Table 4.1]",
+            ),
+            k(
+                "robot",
+                "initial_sigma_scale",
+                float(r.initial_sigma_scale),
+                "×, initial-σ coefficient multiplying initial_sigma [Fig. 4-6 sweeps 0…2.2]",
+            ),
+            k("sensor", "range", float(s.range), "m, footprint radius R [Table 4.1]"),
+            k(
+                "sensor",
+                "half_angle_deg",
+                float(s.half_angle_deg),
+                "deg, footprint half-angle α [Table 4.1 'sensor angle π/8' as the base simulator's ±maxangle; docs/MODEL.md. fixtures/profiles/narrow-11.25.toml: the former full-view reading]",
+            ),
+            k("sensor", "sigma_range", float(s.sigma_range), "m, range noise σ_r [Table 4.1]"),
+            k(
+                "sensor",
+                "sigma_range_per_metre",
+                float(s.sigma_range_per_metre),
+                "m/m, range noise growing with range: σ_r(r)² = sigma_range² + (c·r)² [choice] docs/MODEL.md: Table 4.1 gives metres; the base simulator's noise is relative",
+            ),
+            k("sensor", "sigma_bearing_deg", float(s.sigma_bearing_deg), "deg, bearing noise σ_b [Table 4.1]"),
+            k(
+                "sensor",
+                "sweeps",
+                int(s.sweeps),
+                "k, sweeps of the sector along each step that make one measurement, 1..=16 (1: the end pose only) [choice] docs/MODEL.md: thesis §3.3.1 'a series of sensor sweeps'; one sweep per metre at the 4 m step",
+            ),
+            k("estimator", "max_hypotheses", int(e.max_hypotheses), "H, hypotheses kept after pruning [Table 4.1]"),
+            k(
+                "estimator",
+                "bhattacharyya_threshold",
+                float(e.bhattacharyya_threshold),
+                "χ_B: prune a hypothesis whose pose BC with a better one exceeds this [Table 4.1: 0.9³]",
+            ),
+            k(
+                "estimator",
+                "match_weight",
+                float(e.match_weight),
+                "λ, score per measurement matched to an a-priori feature [Table 4.1; Fig. 4-7 sweeps 0…24]",
+            ),
+            k(
+                "estimator",
+                "gate_probability",
+                float(e.gate_probability),
+                "probability of the individual (χ²₂) and joint (χ²₂ₖ) compatibility gates [thesis §4.1.2: 95%]",
+            ),
+            k(
+                "estimator",
+                "min_score",
+                float(e.min_score),
+                "prune hypotheses whose cumulative score is below this [choice] docs/MODEL.md: 'very low, rarely active' (§4.1.2)",
+            ),
+            k(
+                "estimator",
+                "count_created_matches",
+                Value::Boolean(e.count_created_matches),
+                "true | false: N_f also counts matches to created features [choice] docs/MODEL.md: §3.7 counts the a-priori map only",
+            ),
+            k(
+                "estimator",
+                "distance",
+                string(e.distance.as_str()),
+                "\"squared\" | \"half_squared\": D = νᵀS⁻¹ν or ½·νᵀS⁻¹ν [choice] docs/MODEL.md: 'the Mahalanobis distance', the base simulator's mahalanobis.m has no ½",
+            ),
+            k(
+                "estimator",
+                "match_reward",
+                string(e.match_reward.as_str()),
+                "\"per_match\" | \"per_feature\": λ for every matched measurement, or for each feature's first match [choice] docs/MODEL.md: §3.7 'rewarding feature-matching'",
+            ),
+            k(
+                "estimator",
+                "max_assignments",
+                int(e.max_assignments),
+                "most joint assignments enumerated per hypothesis and scan, a safety cap counted when hit [choice] docs/MODEL.md: the thesis enumerates all",
+            ),
+            k(
+                "negative_info",
+                "method",
+                string(n.method.as_str()),
+                "\"exact\" | \"monte_carlo\" | \"grid\": how P_f is computed [choice] docs/MODEL.md: Monte Carlo is the thesis' main method (§3.3.2)",
+            ),
+            k(
+                "negative_info",
+                "prior_visibility",
+                float(n.prior_visibility),
+                "v_ap, a-priori visibility the estimates start from [thesis §3.3.2; Fig. 4-2 series 'NAPS, v_ap = 0.9']",
+            ),
+            k(
+                "negative_info",
+                "iir_gain",
+                float(n.iir_gain),
+                "a, gain of the visibility filter v̂ ← a·y + (1−a)·v̂ [docs/MODEL.md, thesis eq. 3.15]",
+            ),
+            k(
+                "negative_info",
+                "ellipse_probability",
+                float(n.ellipse_probability),
+                "mass of the ellipse that must meet the footprint before P_f is integrated [thesis §3.3.2: 95%]",
+            ),
+            k(
+                "negative_info",
+                "mc_points",
+                int(n.mc_points),
+                "N, points of the fixed standard-normal set of the Monte Carlo integral [choice] docs/MODEL.md: the thesis gives no number",
+            ),
+            k(
+                "negative_info",
+                "mc_seed",
+                int(n.mc_seed),
+                "seed of the fixed Monte Carlo point set, the same for every mission [choice] docs/MODEL.md: a precomputed set (§3.3.2)",
+            ),
+            k(
+                "negative_info",
+                "exact_tolerance",
+                float(n.exact_tolerance),
+                "absolute tolerance of the exact quadrature of P_f [choice] docs/MODEL.md",
+            ),
+            k(
+                "negative_info",
+                "grid_cell",
+                float(n.grid_cell),
+                "m, cell size of the scan-count grid [choice] docs/MODEL.md",
+            ),
+            k(
+                "negative_info",
+                "grid_confirm_detections",
+                int(n.grid_confirm_detections),
+                "n_d, detections that confirm a feature in the grid method [choice] docs/MODEL.md (n_d = 1 gives ŝ·ln(1−v))",
+            ),
+            k(
+                "negative_info",
+                "grid_prior_scans",
+                float(n.grid_prior_scans),
+                "scans' worth of weight behind prior_visibility in the grid method's estimate d_f/ŝ_f [choice] docs/MODEL.md: v̂ is undefined before a scan",
+            ),
+            k(
+                "negative_info",
+                "min_miss_probability",
+                float(n.min_miss_probability),
+                "floor of 1 − v̂·P_f inside the logarithm, so ln stays finite as v̂·P_f → 1 [choice] docs/MODEL.md",
+            ),
+            k(
+                "negative_info",
+                "evaluate_on",
+                string(n.evaluate_on.as_str()),
+                "\"posterior\" | \"prior\": C_neg on the estimate after or before this step's update [choice] docs/MODEL.md",
+            ),
+            k(
+                "mission",
+                "plan",
+                string(m.plan.as_str()),
+                "\"standard\" | \"greedy_if_see_target\" | \"direct_greedy\" [thesis §4.1.1, §4.3.3; Fig. 4-5]",
+            ),
+            k(
+                "mission",
+                "waypoint_spacing",
+                float(m.waypoint_spacing),
+                "m, arc length between survey waypoints [choice] docs/MODEL.md: the 'trajectory step', below max_step so the robot catches up",
+            ),
+            k(
+                "mission",
+                "survey_overshoot",
+                float(m.survey_overshoot),
+                "× spacing, how far the survey leaves the field north and south; the nominal start is as far south [docs/MODEL.md]",
+            ),
+            k(
+                "mission",
+                "survey_offset",
+                float(m.survey_offset),
+                "× spacing, east shift of both survey legs: 0 runs them between columns (through the field's middle), 0.5 over columns [choice] docs/MODEL.md: the thesis' path is not given",
+            ),
+            k(
+                "mission",
+                "seek_max_step",
+                float(m.seek_max_step),
+                "m, largest advance per step while seeking the target [choice] docs/MODEL.md: the 'reduced homing speed' (§4.1.1)",
+            ),
+            k(
+                "mission",
+                "seek_max_steps",
+                int(m.seek_max_steps),
+                "seek steps before the mission ends [choice] docs/MODEL.md: 'a limited amount of steps' (§4.1.1)",
+            ),
+            k(
+                "mission",
+                "arrive_radius",
+                float(m.arrive_radius),
+                "m, seeking ends when the ML hypothesis puts the robot this close to the target [choice] docs/MODEL.md",
+            ),
+            k(
+                "mission",
+                "success_radius",
+                float(m.success_radius),
+                "m, d_s: success when the true robot ends this close to the true target [Table 4.1]",
+            ),
+        ];
+        // Optional keys, when present, follow the last key of their table.
+        if let Some(t) = w.target {
+            let o = &OPTIONAL_KEYS[0];
+            let at = keys.iter().rposition(|key| key.table == o.table).map_or(keys.len(), |i| i + 1);
+            keys.insert(at, k(o.table, o.key, int(t), o.comment));
+        }
+        keys
+    }
+}
