@@ -82,6 +82,13 @@ pub struct SeriesSummary {
     pub mean_steps: f64,
     /// Mean of the per-mission maximum number of hypotheses.
     pub mean_max_hypotheses: f64,
+    /// Survey steps with at least one detection, over all survey steps: a
+    /// blind survey shows here.
+    pub survey_seeing_rate: f64,
+    /// Mean detections per mission while surveying.
+    pub mean_survey_detections: f64,
+    /// Mean detections per mission while seeking.
+    pub mean_seek_detections: f64,
     /// The tree's counters, summed over the missions.
     pub diagnostics: Diagnostics,
 }
@@ -136,6 +143,8 @@ pub fn summarize_series(scorer: Scorer, records: &[&MissionRecord]) -> SeriesSum
     let mut true_ml = 0u64;
     let mut consistent = 0u64;
     let mut consistent_ml = 0u64;
+    let (mut survey_steps, mut seeing) = (0u64, 0u64);
+    let (mut survey_det, mut seek_det) = (MeanVar::default(), MeanVar::default());
     let mut diagnostics = Diagnostics::default();
     for r in records {
         p.n += 1;
@@ -147,6 +156,10 @@ pub fn summarize_series(scorer: Scorer, records: &[&MissionRecord]) -> SeriesSum
         true_ml += u64::from(r.true_hypothesis_rank == Some(0));
         consistent += u64::from(r.consistent_hypothesis_rank.is_some());
         consistent_ml += u64::from(r.consistent_hypothesis_rank == Some(0));
+        survey_steps += u64::from(r.survey_steps);
+        seeing += u64::from(r.survey_steps_seeing);
+        survey_det.push(f64::from(r.survey_detections));
+        seek_det.push(f64::from(r.seek_detections));
         diagnostics.accumulate(&r.diagnostics);
     }
     let (wl, wh) = p.wilson(Z95);
@@ -166,6 +179,9 @@ pub fn summarize_series(scorer: Scorer, records: &[&MissionRecord]) -> SeriesSum
         consistent_ml_rate: frac(consistent_ml),
         mean_steps: steps.mean(),
         mean_max_hypotheses: max_h.mean(),
+        survey_seeing_rate: if survey_steps == 0 { 0.0 } else { seeing as f64 / survey_steps as f64 },
+        mean_survey_detections: survey_det.mean(),
+        mean_seek_detections: seek_det.mean(),
         diagnostics,
     }
 }

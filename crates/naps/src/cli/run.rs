@@ -126,6 +126,17 @@ fn print_table(s: &RunSummary, custom: bool) {
             r.mean_max_hypotheses
         );
     }
+    println!();
+    println!("{:<6} {:>20} {:>18} {:>16}", "scorer", "survey steps seeing", "survey detections", "seek detections");
+    for r in &s.series {
+        println!(
+            "{:<6} {:>20} {:>18.1} {:>16.1}",
+            r.scorer.name(),
+            pct(r.survey_seeing_rate),
+            r.mean_survey_detections,
+            r.mean_seek_detections
+        );
+    }
     if !s.paired.is_empty() {
         println!();
         for p in &s.paired {
@@ -148,4 +159,5 @@ fn print_table(s: &RunSummary, custom: bool) {
     println!("true hyp: the true association history survived to the end; true ML: it was the final ML.");
     println!("consist.: a hypothesis that never matched a detection to a wrong feature survived (new features");
     println!("allowed); cons. ML: the final ML was such a hypothesis. max H: mean of the most hypotheses alive.");
+    println!("survey steps seeing: survey steps with at least one detection; detections: mean per mission.");
 }
