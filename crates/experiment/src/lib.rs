@@ -25,6 +25,7 @@
 //! its seed (see `naps_scenario::rng`), and a fixed number of draws is taken
 //! per step, so results are the same bytes for any number of threads.
 
+pub mod ablation;
 pub mod mission;
 pub mod render;
 pub mod run;

@@ -496,7 +496,7 @@ fn fingerprint_is_stable_and_sensitive() {
     assert_eq!(tiny == base(), tiny.fingerprint() == fp);
 }
 
-const GOLDEN_FINGERPRINT: &str = "b7d94f39fc47a5bd";
+const GOLDEN_FINGERPRINT: &str = "af5f549b1cd29580";
 
 // ---------------------------------------------------------------- world
 

@@ -6,6 +6,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod ablate;
 mod common;
 mod config_cmd;
 mod merge;
@@ -70,6 +71,8 @@ enum Command {
     Sweep(sweep::Args),
     /// Combine the shards of sweeps into the outputs of one unsharded run.
     Merge(merge::Args),
+    /// Toggle modelling choices one at a time and measure what each moves (paired).
+    Ablate(ablate::Args),
 }
 
 /// Parses the arguments, runs the command, maps failures to exit codes.
@@ -77,6 +80,7 @@ pub(crate) fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run::run(args),
+        Command::Ablate(args) => ablate::run(args),
         Command::Mission(args) => mission::run(args),
         Command::Ni(args) => ni::run(args),
         Command::World(args) => world::run(args),

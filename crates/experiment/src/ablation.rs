@@ -1,0 +1,356 @@
+//! Ablation: which modelling choice moves which result (docs/ABLATION.md).
+//!
+//! An ablation file names *rows* — each a set of configuration overrides
+//! applied to the baseline, typically one [choice] toggled alone — and
+//! *measures* — each a further set of overrides that puts the model in the
+//! situation of one contested thesis result (low visibility, high feature σ,
+//! another plan, …). Every cell `row ∘ measure` flies the same missions
+//! (`MissionSeed { master: seed, mission: i }`, `i < n`) with every scorer,
+//! so every comparison is paired: across scorers within a cell, and across
+//! rows for a measure. Cells run one after another, missions in parallel;
+//! the output bytes depend only on the file, `n` and the seed.
+//!
+//! ```toml
+//! seed = 1
+//! n = 2000
+//! scorers = ["pos", "naps"]
+//! [[row]]
+//! name = "half-angle 11.25°"
+//! overrides = { sensor.half_angle_deg = 11.25 }
+//! [[measure]]
+//! name = "v = 0.2"
+//! overrides = { world.visibility = 0.2 }
+//! ```
+
+use crate::run::{RunPlan, RunSummary, fly_missions, summarize};
+use crate::tree_config::Prepared;
+use naps_hypotheses::Scorer;
+use naps_scenario::{Config, ConfigError};
+use serde::Deserialize;
+use std::fmt::Write as _;
+use toml::{Table, Value};
+
+/// An ablation file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AblationSpec {
+    /// A title for the report.
+    #[serde(default)]
+    pub title: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Missions per cell and scorer.
+    pub n: u64,
+    /// Scorers flown in every cell (the first is the reference of the differences).
+    pub scorers: Vec<String>,
+    /// The rows: choices toggled from the baseline.
+    pub row: Vec<Variant>,
+    /// The measures: situations of the contested results.
+    pub measure: Vec<Variant>,
+}
+
+/// A named set of overrides.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variant {
+    /// Its name.
+    pub name: String,
+    /// Dotted key paths and values, e.g. `{ sensor.sweeps = 1 }`.
+    #[serde(default)]
+    pub overrides: Table,
+}
+
+/// What can go wrong reading or running an ablation.
+#[derive(Debug, thiserror::Error)]
+pub enum AblationError {
+    /// The file is not a valid ablation.
+    #[error("{origin}: {message}")]
+    Spec {
+        /// The file.
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// An override does not make a valid configuration.
+    #[error("{origin}: {variant} '{name}': {source}")]
+    Config {
+        /// The file.
+        origin: String,
+        /// `row` or `measure`.
+        variant: &'static str,
+        /// Its name.
+        name: String,
+        /// The configuration error.
+        source: ConfigError,
+    },
+    /// Flying a cell failed.
+    #[error(transparent)]
+    Experiment(#[from] crate::ExperimentError),
+}
+
+/// One cell's result.
+#[derive(Debug, Clone)]
+pub struct Cell {
+    /// Row index.
+    pub row: usize,
+    /// Measure index.
+    pub measure: usize,
+    /// The run's summary (series per scorer, paired differences against the first).
+    pub summary: RunSummary,
+}
+
+/// Parses an ablation file and checks that every cell is a valid configuration.
+///
+/// # Errors
+/// [`AblationError::Spec`] naming the file for bad TOML, an unknown scorer,
+/// no rows or measures, or `n = 0`; [`AblationError::Config`] naming the
+/// row or measure whose override breaks a rule.
+pub fn parse(text: &str, origin: &str) -> Result<(AblationSpec, Vec<Scorer>), AblationError> {
+    let spec_err = |message: String| AblationError::Spec { origin: origin.to_string(), message };
+    let spec: AblationSpec = toml::from_str(text).map_err(|e| spec_err(e.to_string()))?;
+    if spec.n == 0 || spec.row.is_empty() || spec.measure.is_empty() {
+        return Err(spec_err("n must be >= 1, with at least one [[row]] and one [[measure]]".into()));
+    }
+    let scorers = spec
+        .scorers
+        .iter()
+        .map(|s| s.parse::<Scorer>().map_err(|e| spec_err(format!("scorers: {e}"))))
+        .collect::<Result<Vec<_>, _>>()?;
+    if scorers.is_empty() {
+        return Err(spec_err("scorers must name at least one scorer".into()));
+    }
+    for r in 0..spec.row.len() {
+        for m in 0..spec.measure.len() {
+            cell_config(&spec, r, m, origin)?;
+        }
+    }
+    Ok((spec, scorers))
+}
+
+/// The configuration of cell `(row, measure)`: the baseline, the row's
+/// overrides, then the measure's.
+///
+/// # Errors
+/// [`AblationError::Config`] for an override that does not apply.
+pub fn cell_config(spec: &AblationSpec, row: usize, measure: usize, origin: &str) -> Result<Config, AblationError> {
+    let mut config = Config::baseline();
+    for (variant, v) in [("row", &spec.row[row]), ("measure", &spec.measure[measure])] {
+        let mut paths = Vec::new();
+        flatten(&v.overrides, String::new(), &mut paths);
+        for (path, value) in paths {
+            config = config.with_override(&path, value).map_err(|source| AblationError::Config {
+                origin: origin.to_string(),
+                variant,
+                name: v.name.clone(),
+                source,
+            })?;
+        }
+    }
+    Ok(config)
+}
+
+fn flatten(table: &Table, prefix: String, out: &mut Vec<(String, Value)>) {
+    for (k, v) in table {
+        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            Value::Table(t) => flatten(t, path, out),
+            other => out.push((path, other.clone())),
+        }
+    }
+}
+
+/// Flies every cell with `n` missions (the file's unless given); `progress`
+/// is told each cell as it starts.
+///
+/// # Errors
+/// As [`cell_config`], or the first mission failure.
+pub fn run(
+    spec: &AblationSpec,
+    scorers: &[Scorer],
+    n: u64,
+    origin: &str,
+    progress: &dyn Fn(usize, usize, &str),
+) -> Result<Vec<Cell>, AblationError> {
+    let mut cells = Vec::new();
+    for m in 0..spec.measure.len() {
+        for r in 0..spec.row.len() {
+            progress(
+                cells.len(),
+                spec.row.len() * spec.measure.len(),
+                &format!("{} × {}", spec.row[r].name, spec.measure[m].name),
+            );
+            let prep = Prepared::new(cell_config(spec, r, m, origin)?)?;
+            let plan = RunPlan { seed: spec.seed, first: 0, count: n, scorers: scorers.to_vec() };
+            let records = fly_missions(&prep, &plan, &|_| {})?;
+            cells.push(Cell { row: r, measure: m, summary: summarize(&prep, &plan, &records) });
+        }
+    }
+    Ok(cells)
+}
+
+/// The columns of the ablation CSV.
+pub const CSV_COLUMNS: [&str; 14] = [
+    "measure",
+    "row",
+    "scorer",
+    "n",
+    "successes",
+    "rate",
+    "wilson_low",
+    "wilson_high",
+    "difference",
+    "difference_low",
+    "difference_high",
+    "mcnemar_p",
+    "survey_seeing_rate",
+    "config_fingerprint",
+];
+
+/// One line per cell and scorer; the difference columns are against the
+/// first scorer (empty for it).
+pub fn to_csv(spec: &AblationSpec, cells: &[Cell]) -> String {
+    let mut out = CSV_COLUMNS.join(",") + "\n";
+    let quote = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+    for c in cells {
+        for s in &c.summary.series {
+            let paired = c.summary.paired.iter().find(|p| p.scorer == s.scorer);
+            let (d, lo, hi, p) = paired.map_or((String::new(), String::new(), String::new(), String::new()), |p| {
+                (
+                    p.difference.to_string(),
+                    p.interval_low.to_string(),
+                    p.interval_high.to_string(),
+                    p.mcnemar_p.to_string(),
+                )
+            });
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{},{},{d},{lo},{hi},{p},{},{}",
+                quote(&spec.measure[c.measure].name),
+                quote(&spec.row[c.row].name),
+                s.scorer.name(),
+                s.n,
+                s.successes,
+                s.rate,
+                s.wilson_low,
+                s.wilson_high,
+                s.survey_seeing_rate,
+                c.summary.config_fingerprint
+            );
+        }
+    }
+    out
+}
+
+/// A Markdown table per measure: each row's rate per scorer, the paired
+/// differences against the first scorer with 95 % intervals, and the share
+/// of survey steps that saw a feature.
+pub fn to_markdown(spec: &AblationSpec, cells: &[Cell]) -> String {
+    let mut out = String::new();
+    for (m, measure) in spec.measure.iter().enumerate() {
+        let _ = writeln!(out, "### {}\n", measure.name);
+        let Some(first) = cells.iter().find(|c| c.measure == m) else { continue };
+        let names: Vec<&str> = first.summary.series.iter().map(|s| s.scorer.name()).collect();
+        let mut header = String::from("| row |");
+        let mut rule = String::from("|---|");
+        for n in &names {
+            let _ = write!(header, " {n} |");
+            rule.push_str("---|");
+        }
+        for p in &first.summary.paired {
+            let _ = write!(header, " {} − {} [95 % CI] |", p.scorer.name(), p.reference.name());
+            rule.push_str("---|");
+        }
+        header.push_str(" survey steps seeing |");
+        rule.push_str("---|");
+        let _ = writeln!(out, "{header}\n{rule}");
+        for c in cells.iter().filter(|c| c.measure == m) {
+            let mut line = format!("| {} |", spec.row[c.row].name);
+            for s in &c.summary.series {
+                let _ = write!(line, " {:.1} % |", 100.0 * s.rate);
+            }
+            for p in &c.summary.paired {
+                let _ = write!(
+                    line,
+                    " {:+.1} [{:+.1}, {:+.1}] |",
+                    100.0 * p.difference,
+                    100.0 * p.interval_low,
+                    100.0 * p.interval_high
+                );
+            }
+            let seeing = c.summary.series.first().map_or(0.0, |s| s.survey_seeing_rate);
+            let _ = write!(line, " {:.0} % |", 100.0 * seeing);
+            let _ = writeln!(out, "{line}");
+        }
+        let _ = writeln!(out, "\nn = {} missions per cell and scorer, seed {}.\n", first.summary.missions, spec.seed);
+    }
+    out
+}
+
+/// A forest plot of the first paired difference (e.g. NAPS − POS) of every
+/// row, one panel per measure, with 95 % intervals.
+pub fn to_svg(spec: &AblationSpec, cells: &[Cell]) -> String {
+    let rows = spec.row.len();
+    let panels = spec.measure.len();
+    let (left, panel_w, row_h, top) = (230.0, 260.0, 22.0, 56.0);
+    let width = left + panel_w * panels as f64 + 20.0;
+    let height = top + row_h * rows as f64 + 50.0;
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    let label = cells.first().and_then(|c| c.summary.paired.first()).map_or(String::from("difference"), |p| {
+        format!("{} − {}, points (95 % CI)", p.scorer.name(), p.reference.name())
+    });
+    let _ = writeln!(s, "<text x=\"10\" y=\"20\" font-size=\"14\">{}</text>", xml(&spec.title));
+    let _ = writeln!(s, "<text x=\"10\" y=\"38\">{}</text>", xml(&label));
+    for (r, row) in spec.row.iter().enumerate() {
+        let y = top + row_h * (r as f64 + 0.5);
+        let _ = writeln!(s, "<text x=\"10\" y=\"{:.1}\">{}</text>", y + 4.0, xml(&row.name));
+    }
+    let span = 30.0; // ± points shown
+    for (m, measure) in spec.measure.iter().enumerate() {
+        let x0 = left + panel_w * m as f64;
+        let to_x = |d: f64| x0 + 10.0 + (panel_w - 20.0) * ((100.0 * d).clamp(-span, span) + span) / (2.0 * span);
+        let _ = writeln!(
+            s,
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>",
+            x0 + panel_w / 2.0,
+            top - 6.0,
+            xml(&measure.name)
+        );
+        let zero = to_x(0.0);
+        let bottom = top + row_h * rows as f64;
+        let _ =
+            writeln!(s, "<line x1=\"{zero:.1}\" y1=\"{top}\" x2=\"{zero:.1}\" y2=\"{bottom:.1}\" stroke=\"#888\"/>");
+        for tick in [-span, -span / 2.0, span / 2.0, span] {
+            let x = to_x(tick / 100.0);
+            let _ = writeln!(
+                s,
+                "<text x=\"{x:.1}\" y=\"{:.1}\" text-anchor=\"middle\" fill=\"#555\">{tick:+}</text>",
+                bottom + 16.0
+            );
+        }
+        for c in cells.iter().filter(|c| c.measure == m) {
+            let Some(p) = c.summary.paired.first() else { continue };
+            let y = top + row_h * (c.row as f64 + 0.5);
+            let (a, b, x) = (to_x(p.interval_low), to_x(p.interval_high), to_x(p.difference));
+            let color = if p.interval_low > 0.0 {
+                "#1a7f37"
+            } else if p.interval_high < 0.0 {
+                "#cf222e"
+            } else {
+                "#444"
+            };
+            let _ = writeln!(
+                s,
+                "<line x1=\"{a:.1}\" y1=\"{y:.1}\" x2=\"{b:.1}\" y2=\"{y:.1}\" stroke=\"{color}\" stroke-width=\"2\"/>"
+            );
+            let _ = writeln!(s, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"3.5\" fill=\"{color}\"/>");
+        }
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+fn xml(text: &str) -> String {
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
