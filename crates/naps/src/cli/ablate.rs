@@ -16,7 +16,8 @@ first paired difference) into --out. The format of FILE is in crates/experiment/
 
 Examples:
   naps ablate fixtures/ablation.toml --out docs/ablation
-  naps ablate fixtures/ablation.toml --missions 300 --out /tmp/ablation   # a quick look")]
+  naps ablate fixtures/ablation.toml --missions 300 --out /tmp/ablation   # a quick look
+  naps ablate fixtures/ablation.toml --measure baseline --missions 1000 --out docs/ablation/baseline")]
 pub(crate) struct Args {
     /// The ablation file (TOML): seed, n, scorers, [[row]] and [[measure]] tables.
     file: PathBuf,
@@ -26,12 +27,22 @@ pub(crate) struct Args {
     /// Output directory.
     #[arg(long, default_value = "ablation")]
     out: PathBuf,
+    /// Fly only the measure of this name (e.g. "baseline"), to spend more missions on it.
+    #[arg(long, value_name = "NAME")]
+    measure: Option<String>,
 }
 
 pub(crate) fn run(args: Args) -> Result<(), Failure> {
     let origin = args.file.display().to_string();
     let text = std::fs::read_to_string(&args.file).map_err(|e| Failure::config(format!("{origin}: {e}")))?;
-    let (spec, scorers) = ablation::parse(&text, &origin).map_err(Failure::config)?;
+    let (mut spec, scorers) = ablation::parse(&text, &origin).map_err(Failure::config)?;
+    if let Some(name) = &args.measure {
+        let known: Vec<String> = spec.measure.iter().map(|m| format!("'{}'", m.name)).collect();
+        spec.measure.retain(|m| &m.name == name);
+        if spec.measure.is_empty() {
+            return Err(Failure::config(format!("--measure '{name}': the file's measures are {}", known.join(", "))));
+        }
+    }
     let n = args.missions.unwrap_or(spec.n);
     if n == 0 {
         return Err(Failure::config("--missions = 0: must be >= 1"));
