@@ -60,6 +60,7 @@ mod error;
 mod keys;
 pub mod rng;
 mod text;
+mod toml_tree;
 mod validate;
 mod world;
 

@@ -684,7 +684,7 @@ fn docs_list_every_choice_with_its_value() {
         let value = match &k.value {
             Value::Array(_) => String::new(),
             Value::String(s) => format!("\"{s}\""),
-            other => crate::config::format_value(other),
+            other => crate::toml_tree::format_value(other),
         };
         assert!(row.contains(&value), "docs/MODEL.md's row for {key} does not show {value}: {row}");
     }
