@@ -8,7 +8,7 @@
 #   scripts/slurm/submit.sh 20 out/fig4-4 fixtures/figures/fig4-4.toml
 #
 # Run it from the repository root on the login node, after
-# `cargo build --release -p naps` (the tasks run target/release/naps).
+# `cargo build --release -p naps-cli` (the tasks run target/release/naps).
 # Extra sbatch options (partition, account) go in SBATCH_* variables, e.g.
 # SBATCH_PARTITION=short SBATCH_ACCOUNT=myproj scripts/slurm/submit.sh 100
 set -euo pipefail
@@ -19,7 +19,7 @@ shift $(( $# >= 2 ? 2 : 1 ))
 FIGURES=${*:-$(ls fixtures/figures/*.toml)}
 NAPS=${NAPS:-target/release/naps}
 
-[[ -x "$NAPS" ]] || { echo "no $NAPS: run cargo build --release -p naps first" >&2; exit 2; }
+[[ -x "$NAPS" ]] || { echo "no $NAPS: run cargo build --release -p naps-cli first" >&2; exit 2; }
 for f in $FIGURES; do
     "$NAPS" sweep "$f" --dry-run >/dev/null   # fail now on a bad sweep file, not in 100 tasks
 done

@@ -16,7 +16,7 @@
 #   OUT      output root (default out/cluster); shard K writes $OUT/shard-K/
 #   FIGURES  sweep files, space-separated (default: every fixtures/figures/*.toml)
 #   NAPS     the naps binary (default target/release/naps; build it first:
-#            cargo build --release -p naps)
+#            cargo build --release -p naps-cli)
 #   MISSIONS missions per point and series (default: each file's thesis n)
 #
 #SBATCH --job-name=naps-sweep

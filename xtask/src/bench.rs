@@ -322,7 +322,10 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
     } else {
         eprintln!("building the release binary…");
         run_status(
-            Command::new(cargo()).current_dir(&root).args(["build", "--release", "-q", "-p", "naps", "--bin", "naps"]),
+            Command::new(cargo())
+                .current_dir(&root)
+                .args(["build", "--release", "-q"])
+                .args(["-p", "naps-cli", "--bin", "naps"]),
             "cargo build",
         )?;
         let naps = target.join("release").join(format!("naps{}", std::env::consts::EXE_SUFFIX));

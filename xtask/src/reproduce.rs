@@ -1,6 +1,6 @@
 //! `cargo xtask reproduce` — regenerate every figure dataset of the thesis.
 //!
-//! 1. Builds the release `naps` binary (`cargo build --release -p naps`).
+//! 1. Builds the release `naps` binary (`cargo build --release -p naps-cli`).
 //! 2. Asks `naps sweep FILE --dry-run` how many missions each sweep file of
 //!    `fixtures/figures/` flies, for the overall progress and ETA.
 //! 3. Draws Figure 4-1 (`naps world --seed 1 --svg DIR/fig4-1.svg`).

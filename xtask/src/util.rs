@@ -50,12 +50,12 @@ pub fn cargo() -> String {
 /// A runtime failure when cargo cannot be started or the build fails.
 pub fn build_naps(root: &Path) -> Result<PathBuf, Failure> {
     let status = Command::new(cargo())
-        .args(["build", "--release", "-p", "naps"])
+        .args(["build", "--release", "-p", "naps-cli", "--bin", "naps"])
         .current_dir(root)
         .status()
         .map_err(|e| Failure::runtime(format!("cannot run cargo: {e}")))?;
     if !status.success() {
-        return Err(Failure::runtime(format!("cargo build --release -p naps failed ({status})")));
+        return Err(Failure::runtime(format!("cargo build --release -p naps-cli failed ({status})")));
     }
     let exe = target_dir(root).join("release").join(format!("naps{}", std::env::consts::EXE_SUFFIX));
     if exe.exists() {

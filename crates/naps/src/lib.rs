@@ -1,7 +1,19 @@
 //! # naps — negative and positive scoring for multi-hypothesis SLAM
 //!
-//! The facade: it re-exports the workspace's crates under one name, so a user
-//! can depend on `naps` alone, or on the single crates it is made of.
+//! The facade: it re-exports the workspace's library crates under one name,
+//! so a user can depend on `naps` alone, or on the single crates it is made
+//! of. `naps::geometry` has the SE(2) poses, the sonar and its footprint;
+//! `naps::ekf` the EKF-SLAM estimate of one hypothesis;
+//! `naps::negative_info` the probability `P_f` that a feature lies in the
+//! footprint; `naps::hypotheses` the hypothesis tree and its POS, NAPS and
+//! UMS scorers; `naps::scenario` configurations, worlds and seeded random
+//! streams; `naps::experiment` the mission loop, paired runs, sweeps and
+//! pictures. docs/ARCHITECTURE.md maps each to its invariants, docs/MODEL.md
+//! gives the equations.
+//!
+//! Re-exports only: the `naps` command line is its own package, `naps-cli`
+//! (crates/cli), so depending on this crate compiles no argument parser,
+//! progress bar, signal handler or allocator.
 
 pub use naps_ekf as ekf;
 pub use naps_experiment as experiment;

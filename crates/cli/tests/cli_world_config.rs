@@ -1,6 +1,6 @@
 //! `naps world` and `naps config`, through the real binary.
 
-use naps::scenario::Config;
+use naps_scenario::Config;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 

@@ -149,7 +149,7 @@ fn an_empty_file_is_the_baseline() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "ok");
     let o = naps(&["config", "--print", "--config", empty.to_str().unwrap()]);
-    assert_eq!(String::from_utf8_lossy(&o.stdout), naps::scenario::Config::baseline().to_toml_string());
+    assert_eq!(String::from_utf8_lossy(&o.stdout), naps_scenario::Config::baseline().to_toml_string());
     let o = naps(&["run", "--config", empty.to_str().unwrap(), "-n", "1", "--scorers", "pos"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();

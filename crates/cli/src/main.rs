@@ -1,9 +1,7 @@
 //! The `naps` command-line tool: see `naps --help`.
 
-mod cli;
-
 fn main() -> std::process::ExitCode {
-    cli::main()
+    naps_cli::main()
 }
 
 /// mimalloc: the hypothesis tree allocates many small, short-lived buffers

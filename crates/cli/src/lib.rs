@@ -1,7 +1,22 @@
-//! Command-line front end: argument parsing, dispatch, exit codes.
+//! # naps-cli — the `naps` command line
 //!
-//! Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error,
-//! 130 interrupted (Ctrl-C or SIGTERM; finished work is kept).
+//! The binary `naps` is a thin front end over the library crates: each
+//! subcommand parses its arguments, calls one library function
+//! (`naps_experiment::run::fly_missions`, `sweep::Sweep::run_point_until`,
+//! `naps_negative_info::exact::Exact`, …), prints the result and maps every
+//! failure to one of four exit codes — 0 success, 1 runtime failure, 2 usage
+//! or configuration error, 130 interrupted (Ctrl-C or SIGTERM; finished work
+//! is kept). The codes and messages are documented in docs/CLI.md.
+//!
+//! It lives in its own package so that the facade `naps` stays a library:
+//! the command line's own dependencies — clap, indicatif (progress bars),
+//! ctrlc (interrupts) and mimalloc (the binary's allocator) — are compiled
+//! only by whoever builds the tool, never by a crate that depends on `naps`.
+//! `tests/facade_deps.rs` keeps it that way.
+//!
+//! The library target exists for the tests: [`command`] is the real
+//! `clap::Command` of the binary, so that `tests/doc_commands.rs` can parse
+//! every command line the documentation shows without starting a process.
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -72,8 +87,17 @@ enum Command {
     Merge(merge::Args),
 }
 
-/// Parses the arguments, runs the command, maps failures to exit codes.
-pub(crate) fn main() -> ExitCode {
+/// The binary's `clap::Command`: every subcommand, flag and help text
+/// (for tests and tools that check command lines without running them).
+#[must_use]
+pub fn command() -> clap::Command {
+    <Cli as clap::CommandFactory>::command()
+}
+
+/// Parses the process' arguments, runs the command, maps failures to exit
+/// codes (0, 1, 2 or 130; clap's own usage errors exit 2).
+#[must_use]
+pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run::run(args),

@@ -1,0 +1,61 @@
+//! The facade `naps` is a library only: `cargo tree -p naps -e normal` holds
+//! none of the command line's dependencies (clap, indicatif, ctrlc, mimalloc),
+//! while `naps-cli`'s tree holds all four — so the check is known to see them.
+//!
+//! It asks cargo itself (the `$CARGO` that runs the tests), for every target
+//! platform, with `--locked`: a new dependency path that pulls one of them
+//! into the facade, on any platform, fails here. About 0.2 s.
+#![allow(clippy::unwrap_used)]
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::Command;
+
+/// The command line's own dependencies, which the facade must not compile.
+const CLI_ONLY: [&str; 4] = ["clap", "indicatif", "ctrlc", "mimalloc"];
+
+/// The package names in `cargo tree -p PACKAGE -e normal` on every platform.
+fn normal_dependencies(package: &str) -> BTreeSet<String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let out = Command::new(cargo)
+        .current_dir(&root)
+        .args(["tree", "-p", package, "-e", "normal", "--target", "all", "--prefix", "none", "--locked"])
+        .args(["--format", "{p}"])
+        .output()
+        .expect("cargo runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "cargo tree -p {package} failed: {stderr}");
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|line| line.split_whitespace().next())
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn the_facade_compiles_no_command_line_dependency() {
+    let facade = normal_dependencies("naps");
+    // The tree is the real one: the facade re-exports every library crate.
+    for lib in
+        ["naps-geometry", "naps-ekf", "naps-negative-info", "naps-hypotheses", "naps-scenario", "naps-experiment"]
+    {
+        assert!(facade.contains(lib), "cargo tree -p naps lacks {lib}: {facade:?}");
+    }
+    let leaked: Vec<&str> = CLI_ONLY.iter().copied().filter(|d| facade.contains(*d)).collect();
+    assert!(
+        leaked.is_empty(),
+        "`naps` (the facade) depends on {leaked:?}; only naps-cli may \
+         (`cargo tree -p naps -e normal -i {}` shows the path)",
+        leaked.first().copied().unwrap_or_default()
+    );
+    assert!(!facade.contains("naps-cli"), "the facade must not depend on the command line");
+}
+
+#[test]
+fn the_command_line_has_them_all() {
+    let cli = normal_dependencies("naps-cli");
+    for dep in CLI_ONLY {
+        assert!(cli.contains(dep), "naps-cli's tree lacks {dep}, so the facade check could not see it: {cli:?}");
+    }
+}
