@@ -10,6 +10,13 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
+/// A float as a message shows it: `Display` (`-3`, `0.25`), but in exponent
+/// form (`1e300`, `1e-14`) when that would be long — the rule of the
+/// configuration errors (docs/CLI.md), so that no message is unbounded.
+pub(crate) fn num(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && !(1e-5..1e16).contains(&v.abs()) { format!("{v:e}") } else { format!("{v}") }
+}
+
 /// The configuration of `--config FILE`, or the embedded baseline.
 pub(crate) fn load_config(path: Option<&Path>) -> Result<Config, Failure> {
     match path {

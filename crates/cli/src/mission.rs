@@ -18,6 +18,8 @@ mission that a run counted as a failure can be replayed and looked at.
 Examples:
   naps mission --seed 1 --mission 7 --scorer pos --svg pos7.svg
   naps mission --scorer naps --trace trace.json")]
+// Negative numbers reach the value parser, which names the flag and the value.
+#[command(allow_negative_numbers = true)]
 pub(crate) struct Args {
     /// Configuration file (TOML), merged over the embedded baseline.
     #[arg(long, value_name = "FILE")]

@@ -1,9 +1,10 @@
 //! `naps ni`: the negative-information math of one feature, by hand.
 
 use super::Failure;
+use super::common::num;
 use naps_geometry::{Gaussian2, Mat2, Pose2, Sector, Vec2, chi2_quantile};
 use naps_negative_info::exact::Exact;
-use naps_negative_info::grid::{ScanGrid, ln_not_confirmed_probability};
+use naps_negative_info::grid::{MAX_CELLS, ScanGrid, ln_not_confirmed_probability};
 use naps_negative_info::monte_carlo::MonteCarlo;
 use naps_negative_info::{FootprintProbability, ln_miss};
 use serde::Serialize;
@@ -21,27 +22,15 @@ of the feature is used: the term is ln P(not confirmed) = ln Σ_{k<n_d} C(ŝ,k) 
 Examples:
   naps ni --mean 12,2 --cov 1.2,0.3,0.8 --range 20 --half-angle 11.25
   naps ni --mean 19.5,3 --cov 1,0,1 --range 20 --half-angle 11.25 --method monte_carlo --json")]
+#[command(allow_negative_numbers = true)]
 pub(crate) struct Args {
-    /// Mean of the relative position, metres: X,Y (X forward, Y left).
-    #[arg(
-        long,
-        value_name = "X,Y",
-        value_delimiter = ',',
-        num_args = 2,
-        allow_negative_numbers = true,
-        required = true
-    )]
-    mean: Vec<f64>,
-    /// Covariance, square metres: SXX,SXY,SYY.
-    #[arg(
-        long,
-        value_name = "SXX,SXY,SYY",
-        value_delimiter = ',',
-        num_args = 3,
-        allow_negative_numbers = true,
-        required = true
-    )]
-    cov: Vec<f64>,
+    /// Mean of the relative position, metres: X,Y (X forward, Y left), one
+    /// comma-separated value (`--mean 12,2`, `--mean -3,0.5`).
+    #[arg(long, value_name = "X,Y", value_parser = numbers::<2>, allow_hyphen_values = true, required = true)]
+    mean: [f64; 2],
+    /// Covariance, square metres: SXX,SXY,SYY, one comma-separated value (`--cov 1.2,0.3,0.8`).
+    #[arg(long, value_name = "SXX,SXY,SYY", value_parser = numbers::<3>, allow_hyphen_values = true, required = true)]
+    cov: [f64; 3],
     /// Footprint radius, metres.
     #[arg(long, default_value_t = 20.0)]
     range: f64,
@@ -69,6 +58,26 @@ pub(crate) struct Args {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Words after the options (`--mean 12 2`): refused with a message that
+    /// names them, rather than clap's bare "unexpected argument".
+    #[arg(hide = true, allow_hyphen_values = true)]
+    stray: Vec<String>,
+}
+
+/// Parses one value of `N` comma-separated finite numbers (`12,2`); clap
+/// reports an error as `invalid value '…' for '--mean <X,Y>': …` (exit 2).
+fn numbers<const N: usize>(text: &str) -> Result<[f64; N], String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let mut values = Vec::with_capacity(parts.len());
+    for (k, part) in parts.iter().enumerate() {
+        let value: f64 = part.parse().map_err(|_| format!("'{part}' is not a number (number {} of {N})", k + 1))?;
+        if !value.is_finite() {
+            return Err(format!("'{part}' must be finite (number {} of {N})", k + 1));
+        }
+        values.push(value);
+    }
+    let spaces = if values.len() == 1 { " (separate them by commas, not spaces)" } else { "" };
+    values.try_into().map_err(|v: Vec<f64>| format!("expected {N} comma-separated numbers, found {}{spaces}", v.len()))
 }
 
 #[derive(Debug, Serialize)]
@@ -90,13 +99,19 @@ struct Output {
 }
 
 pub(crate) fn run(args: Args) -> Result<(), Failure> {
+    if let Some(word) = args.stray.first() {
+        return Err(Failure::config(format!(
+            "unexpected argument '{word}': naps ni takes no positional arguments; --mean and --cov are each \
+             one comma-separated value (--mean 12,2 --cov 1.2,0.3,0.8)"
+        )));
+    }
     if !(0.0..=1.0).contains(&args.visibility) {
         return Err(Failure::config(format!("--visibility = {}: must be within [0, 1]", args.visibility)));
     }
     let sector = Sector::new(args.range, args.half_angle.to_radians()).map_err(Failure::config)?;
     let (sxx, sxy, syy) = (args.cov[0], args.cov[1], args.cov[2]);
     let g = Gaussian2::new(Vec2::new(args.mean[0], args.mean[1]), Mat2::new(sxx, sxy, sxy, syy))
-        .map_err(|e| Failure::config(format!("--cov {sxx},{sxy},{syy}: {e}")))?;
+        .map_err(|e| Failure::config(format!("--cov {},{},{}: {e}", num(sxx), num(sxy), num(syy))))?;
     let floor = 1e-300;
     let want = |m: &str| args.method == "all" || args.method == m;
     let mut results = Vec::new();
@@ -132,8 +147,25 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
     }
     if want("grid") {
         let reach = args.range + 3.0 * (sxx.abs() + syy.abs()).sqrt() + args.mean[0].abs() + args.mean[1].abs();
+        // The grid covers ±reach at 1 m; refuse what it cannot hold before
+        // building it, naming the inputs (a usage error, exit 2).
+        let side = (2.0 * reach).floor() + 1.0;
+        if !side.is_finite() || side * side > MAX_CELLS as f64 {
+            return Err(Failure::config(format!(
+                "--method grid: the footprint (--range {}) and the Gaussian (--mean {},{}, --cov {},{},{}) \
+                 span ±{reach:.4e} m, a 1 m grid of {:.4e} cells; at most {MAX_CELLS} are allowed \
+                 (use --method exact or monte_carlo, or smaller values)",
+                num(args.range),
+                num(args.mean[0]),
+                num(args.mean[1]),
+                num(sxx),
+                num(sxy),
+                num(syy),
+                side * side
+            )));
+        }
         let mut grid =
-            ScanGrid::new(Vec2::new(-reach, -reach), Vec2::new(reach, reach), 1.0).map_err(Failure::runtime)?;
+            ScanGrid::new(Vec2::new(-reach, -reach), Vec2::new(reach, reach), 1.0).map_err(Failure::config)?;
         grid.record_scan(&Pose2::identity(), &sector);
         let k = chi2_quantile(2, 0.95).map_err(Failure::runtime)?;
         let s_hat = grid.weighted_scan_count(&g, k);
@@ -146,8 +178,8 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         });
     }
     let out = Output {
-        mean: [args.mean[0], args.mean[1]],
-        cov: [sxx, sxy, syy],
+        mean: args.mean,
+        cov: args.cov,
         range: args.range,
         half_angle_deg: args.half_angle,
         visibility: args.visibility,

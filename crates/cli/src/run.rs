@@ -21,6 +21,8 @@ Examples:
   naps run                                  # baseline, default missions, all three scorers
   naps run --missions 5000 --scorers pos,naps --json > baseline.json
   naps run --config my.toml --ni grid")]
+// Negative numbers reach the value parser, which names the flag and the value.
+#[command(allow_negative_numbers = true)]
 pub(crate) struct Args {
     /// Configuration file (TOML), merged over the embedded baseline.
     #[arg(long, value_name = "FILE")]

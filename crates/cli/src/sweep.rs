@@ -42,6 +42,8 @@ Examples:
 /// Arguments of `naps sweep`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = AFTER_HELP)]
+// Negative numbers reach the value parser, which names the flag and the value.
+#[command(allow_negative_numbers = true)]
 pub(crate) struct Args {
     /// The sweep file (e.g. fixtures/figures/fig4-4.toml); its stem names the outputs.
     #[arg(value_name = "FIGURE.toml")]

@@ -22,6 +22,8 @@ Example:
 /// Arguments of `naps world` (help text in [`AFTER_HELP`]).
 #[derive(Debug, clap::Args)]
 #[command(after_help = AFTER_HELP)]
+// Negative numbers reach the value parser, which names the flag and the value.
+#[command(allow_negative_numbers = true)]
 pub(crate) struct Args {
     /// A configuration file merged over the baseline (default: the baseline).
     #[arg(long, value_name = "FILE")]
