@@ -31,7 +31,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-const HELP: &str = "\
+pub(crate) const HELP: &str = "\
 cargo xtask bench — missions per second per scorer, and the projected full reproduction time
 
 USAGE:
@@ -60,7 +60,7 @@ Timings are the thread's CPU time (robust to other processes), except the `naps 
 throughput, which is wall time. The report starts with the load average.
 ";
 
-struct Options {
+pub(crate) struct Options {
     missions: u64,
     run_missions: u64,
     sweep_missions: u64,
@@ -75,7 +75,7 @@ struct Options {
     run_criterion: bool,
 }
 
-fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
+pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
     let quick = args.iter().any(|a| a == "--quick");
     let mut o = Options {
         missions: if quick { 50 } else { 200 },

@@ -9,11 +9,17 @@
 use std::process::ExitCode;
 
 mod bench;
+#[cfg(test)]
+mod doc_commands;
+/// The documentation's command lines, shared with naps-cli's test.
+#[cfg(test)]
+#[path = "../../crates/cli/tests/support/doc_commands.rs"]
+mod doc_extract;
 mod reproduce;
 mod stress;
 mod util;
 
-const HELP: &str = "\
+pub(crate) const HELP: &str = "\
 cargo xtask — NAPS project automation
 
 USAGE:

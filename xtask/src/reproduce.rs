@@ -21,7 +21,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime};
 
-const HELP: &str = "\
+pub(crate) const HELP: &str = "\
 cargo xtask reproduce — regenerate every figure dataset of the thesis (CSV, SVG, manifest)
 
 USAGE:
@@ -48,7 +48,7 @@ point; this task then prints the command that resumes (exit code 130). A DIR hol
 of a different run (say quick data, when this run is the full n) is refused unless --force.
 ";
 
-struct Options {
+pub(crate) struct Options {
     quick: bool,
     figure: Option<String>,
     missions: Option<u64>,
@@ -57,7 +57,7 @@ struct Options {
     force: bool,
 }
 
-fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
+pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
     let mut o = Options {
         quick: false,
         figure: None,

@@ -12,7 +12,7 @@ use crate::util::Failure;
 use std::process::Command;
 use std::time::Instant;
 
-const HELP: &str = "\
+pub(crate) const HELP: &str = "\
 cargo xtask stress — random-seed and extreme-configuration missions; counts every diagnostic
 
 USAGE:
@@ -35,8 +35,8 @@ A baseline mission costs 3–7 ms per scorer on one core: the defaults take abou
 (2026-12-12: 605 s for the baseline missions, the extreme ones after).
 ";
 
-/// Runs the task.
-pub fn main(args: &[String]) -> Result<(), Failure> {
+/// The arguments of the `stress` example, or `None` after printing the help.
+pub(crate) fn parse(args: &[String]) -> Result<Option<Vec<String>>, Failure> {
     let mut forwarded: Vec<String> = Vec::new();
     let (mut missions, mut extreme) = ("100000".to_string(), "10000".to_string());
     let mut it = args.iter();
@@ -45,7 +45,7 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
         match a.as_str() {
             "-h" | "--help" => {
                 print!("{HELP}");
-                return Ok(());
+                return Ok(None);
             }
             "--missions" => missions = number(a, value()?)?,
             "--extreme" => extreme = number(a, value()?)?,
@@ -65,6 +65,12 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
         }
     }
     forwarded.extend(["--missions".to_string(), missions, "--extreme".to_string(), extreme]);
+    Ok(Some(forwarded))
+}
+
+/// Runs the task.
+pub fn main(args: &[String]) -> Result<(), Failure> {
+    let Some(forwarded) = parse(args)? else { return Ok(()) };
     let root = crate::util::workspace_root();
     let started = Instant::now();
     let status = Command::new(crate::util::cargo())
