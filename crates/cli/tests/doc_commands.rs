@@ -229,8 +229,12 @@ fn plan(c: &DocCommand) -> Plan {
             "naps merge needs every shard of a finished sweep (tests/cli_sweep.rs merges real ones)",
         );
     }
-    if args.len() == 1 && parses(&args).is_err() {
-        return Plan::ParseOnly("a mention of a subcommand in prose (`naps sweep` keeps …)");
+    if parses(&args).is_err() {
+        return Plan::ParseOnly(if args.len() == 1 {
+            "a mention of a subcommand in prose (`naps sweep` keeps …)"
+        } else {
+            "it does not parse: every_documented_naps_command_parses reports it"
+        });
     }
     let note = match args.first().map(String::as_str) {
         Some("run") => {
