@@ -28,7 +28,7 @@
 //!    package. `cargo xtask …` lines are parsed by xtask's own parsers in
 //!    xtask's test (`xtask/src/doc_commands.rs`).
 //!
-//! About 5 s on 2 cores in the test profile (most of it the end-to-end runs).
+//! About 2–3 s on 2 cores in the test profile (nearly all of it the end-to-end runs).
 #![allow(clippy::unwrap_used)]
 
 #[path = "support/doc_commands.rs"]
