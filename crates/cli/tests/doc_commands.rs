@@ -17,6 +17,7 @@
 //!    in one scratch directory and in documented order, and must exit 0; a
 //!    `> FILE` redirection is honoured. The overrides, and only these: `naps
 //!    run` gets `--missions 5` (the documented n takes seconds to minutes),
+//!    `naps ablate` gets `--missions 1 --measure baseline`,
 //!    `naps sweep` gets `--missions 2` per shard instead of `--quick` or its
 //!    n (a sweep at its quick n takes tens of seconds). Parse-checked only,
 //!    with the reason printed: synopses and lines with placeholders (not
@@ -241,6 +242,11 @@ fn plan(c: &DocCommand) -> Plan {
             set_flag(&mut args, &["--missions", "-n"], "5", &[]);
             Some("--missions 5")
         }
+        Some("ablate") => {
+            set_flag(&mut args, &["--missions", "-n"], "1", &[]);
+            set_flag(&mut args, &["--measure"], "baseline", &[]);
+            Some("--missions 1 --measure baseline")
+        }
         Some("sweep") => {
             let shards = flag_value(&args, "--shard").and_then(|s| s.split_once('/')?.1.parse::<u64>().ok());
             let n = (2 * shards.unwrap_or(1)).to_string();
@@ -278,6 +284,7 @@ fn scratch() -> PathBuf {
         let path = entry.unwrap().path();
         std::fs::copy(&path, dir.join("fixtures/figures").join(path.file_name().unwrap())).unwrap();
     }
+    std::fs::copy(root().join("fixtures/ablation.toml"), dir.join("fixtures/ablation.toml")).unwrap();
     std::fs::write(dir.join("my.toml"), "[world]\nvisibility = 0.5\n").unwrap();
     dir
 }
