@@ -97,7 +97,9 @@ fn sample(sub: &str, flag: Option<&str>, word: &str) -> Option<&'static str> {
         (Some("--shard"), _) => "1/2",
         (Some("--points"), _) => "0,1",
         (Some("--figure"), _) => "fig4-4",
+        (Some("--measure"), _) => "baseline",
         (None, _) if sub == "sweep" => "fixtures/figures/fig4-4.toml",
+        (None, _) if sub == "ablate" => "fixtures/ablation.toml",
         (None, _) if sub == "merge" => "out/doc",
         _ => return None,
     })
