@@ -55,6 +55,20 @@ impl Scan {
         self.footprint.map_or(Pose2::identity(), |f| f.mount(self.sweep_of(j)))
     }
 
+    /// The measurements grouped by the sweep that took them, sweeps in order.
+    fn sweep_groups(&self) -> Vec<(usize, Vec<usize>)> {
+        let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
+        for j in 0..self.measurements.len() {
+            let s = self.sweep_of(j);
+            match groups.iter_mut().find(|(g, _)| *g == s) {
+                Some((_, js)) => js.push(j),
+                None => groups.push((s, vec![j])),
+            }
+        }
+        groups.sort_by_key(|(g, _)| *g);
+        groups
+    }
+
     /// Checks the sweep indices against the footprint.
     fn check(&self) -> Result<(), TreeError> {
         let n = self.footprint.map_or(1, |f| f.apexes().len());
@@ -237,8 +251,9 @@ impl HypothesisTree {
         let fallback = parents[0].clone();
         // 2–3. Branch and score.
         let mut plans = Vec::new();
+        let groups = scan.sweep_groups();
         for (pi, parent) in parents.iter().enumerate() {
-            self.branch(pi, parent, scan, &mut plans, &mut diag)?;
+            self.branch(pi, parent, scan, &groups, &mut plans, &mut diag)?;
         }
         diag.children = plans.len() as u64;
         let children = plans.len();
@@ -278,6 +293,7 @@ impl HypothesisTree {
         pi: usize,
         parent: &Hypothesis,
         scan: &Scan,
+        groups: &[(usize, Vec<usize>)],
         plans: &mut Vec<ChildPlan>,
         diag: &mut Diagnostics,
     ) -> Result<(), TreeError> {
@@ -288,15 +304,6 @@ impl HypothesisTree {
         let mut candidates: Vec<Vec<(usize, PredictedMeasurement)>> = vec![Vec::new(); m];
         if m > 0 {
             let gate = Gate::new(&parent.state, &cfg.measurement_noise, cfg.range_noise_per_metre, self.ic_gate);
-            let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
-            for j in 0..m {
-                let s = scan.sweep_of(j);
-                match groups.iter_mut().find(|(g, _)| *g == s) {
-                    Some((_, js)) => js.push(j),
-                    None => groups.push((s, vec![j])),
-                }
-            }
-            groups.sort_by_key(|(g, _)| *g);
             let sites: Vec<_> = groups.iter().map(|(_, js)| gate.site(scan.mount(js[0]))).collect();
             for f in 0..parent.state.n_features() {
                 for ((_, js), site) in groups.iter().zip(&sites) {
