@@ -30,6 +30,9 @@ pub(crate) struct Args {
     /// Fly only the measure of this name (e.g. "baseline"), to spend more missions on it.
     #[arg(long, value_name = "NAME")]
     measure: Option<String>,
+    /// Fly nothing: redraw DIR/ablation.svg from DIR/ablation.csv (DIR = --out).
+    #[arg(long)]
+    replot: bool,
 }
 
 pub(crate) fn run(args: Args) -> Result<(), Failure> {
@@ -42,6 +45,15 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         if spec.measure.is_empty() {
             return Err(Failure::config(format!("--measure '{name}': the file's measures are {}", known.join(", "))));
         }
+    }
+    if args.replot {
+        let csv = args.out.join("ablation.csv");
+        let text = std::fs::read_to_string(&csv).map_err(|e| Failure::config(format!("{}: {e}", csv.display())))?;
+        let dots = ablation::dots_from_csv(&spec, &text, &csv.display().to_string()).map_err(Failure::config)?;
+        let label = format!("{} − {}, points (95 % CI)", scorers.get(1).map_or("", |s| s.name()), scorers[0].name());
+        write_atomic(&args.out.join("ablation.svg"), ablation::plot(&spec, &dots, &label).as_bytes())?;
+        eprintln!("ablate: redrew {}/ablation.svg from {} dots", args.out.display(), dots.len());
+        return Ok(());
     }
     let n = args.missions.unwrap_or(spec.n);
     if n == 0 {

@@ -286,22 +286,121 @@ pub fn to_markdown(spec: &AblationSpec, cells: &[Cell]) -> String {
     out
 }
 
+/// One dot of the forest plot: a cell's first paired difference and its 95 % interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dot {
+    /// Row index.
+    pub row: usize,
+    /// Measure index.
+    pub measure: usize,
+    /// The difference (fraction).
+    pub difference: f64,
+    /// Low end of its interval.
+    pub low: f64,
+    /// High end of its interval.
+    pub high: f64,
+}
+
+/// The dots of the cells: each cell's first paired difference.
+pub fn dots(cells: &[Cell]) -> Vec<Dot> {
+    cells
+        .iter()
+        .filter_map(|c| {
+            let p = c.summary.paired.first()?;
+            Some(Dot {
+                row: c.row,
+                measure: c.measure,
+                difference: p.difference,
+                low: p.interval_low,
+                high: p.interval_high,
+            })
+        })
+        .collect()
+}
+
+/// The dots of an `ablation.csv` written by [`to_csv`] for `spec` (the
+/// lines with a difference; names matched to the spec's rows and measures),
+/// so a plot can be redrawn without flying again.
+///
+/// # Errors
+/// [`AblationError::Spec`] naming the line that does not fit the spec.
+pub fn dots_from_csv(spec: &AblationSpec, text: &str, origin: &str) -> Result<Vec<Dot>, AblationError> {
+    let fail = |line: usize, message: String| AblationError::Spec {
+        origin: origin.to_string(),
+        message: format!("line {line}: {message}"),
+    };
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate().skip(1) {
+        let fields = split_csv(line);
+        let get = |i: usize| fields.get(i).map(String::as_str).unwrap_or("");
+        if get(8).is_empty() {
+            continue;
+        }
+        let measure = spec
+            .measure
+            .iter()
+            .position(|m| m.name == get(0))
+            .ok_or_else(|| fail(k + 1, format!("unknown measure '{}'", get(0))))?;
+        let row = spec
+            .row
+            .iter()
+            .position(|r| r.name == get(1))
+            .ok_or_else(|| fail(k + 1, format!("unknown row '{}'", get(1))))?;
+        let num = |i: usize| {
+            get(i).parse::<f64>().map_err(|_| fail(k + 1, format!("{} = '{}' is not a number", CSV_COLUMNS[i], get(i))))
+        };
+        out.push(Dot { row, measure, difference: num(8)?, low: num(9)?, high: num(10)? });
+    }
+    Ok(out)
+}
+
+/// Splits one CSV line with `"…"` quoting (`""` inside a quoted field).
+fn split_csv(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                fields.last_mut().map(|f| f.push('"'));
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => fields.push(String::new()),
+            (c, _) => {
+                if let Some(f) = fields.last_mut() {
+                    f.push(c);
+                }
+            }
+        }
+    }
+    fields
+}
+
 /// A forest plot of the first paired difference (e.g. NAPS − POS) of every
 /// row, one panel per measure, with 95 % intervals.
 pub fn to_svg(spec: &AblationSpec, cells: &[Cell]) -> String {
+    let label = cells.first().and_then(|c| c.summary.paired.first()).map_or(String::from("difference"), |p| {
+        format!("{} − {}, points (95 % CI)", p.scorer.name(), p.reference.name())
+    });
+    plot(spec, &dots(cells), &label)
+}
+
+/// The forest plot of `dots`, with `label` over it.
+pub fn plot(spec: &AblationSpec, dots: &[Dot], label: &str) -> String {
     let rows = spec.row.len();
     let panels = spec.measure.len();
-    let (left, panel_w, row_h, top) = (230.0, 260.0, 22.0, 56.0);
+    // Labels at 12 px sans-serif: about 6.6 px per character.
+    let longest = spec.row.iter().map(|r| r.name.chars().count()).max().unwrap_or(0);
+    let left = 20.0 + 6.6 * longest as f64;
+    let (panel_w, row_h, top) = (260.0, 22.0, 56.0);
     let width = left + panel_w * panels as f64 + 20.0;
     let height = top + row_h * rows as f64 + 50.0;
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
     );
-    let label = cells.first().and_then(|c| c.summary.paired.first()).map_or(String::from("difference"), |p| {
-        format!("{} − {}, points (95 % CI)", p.scorer.name(), p.reference.name())
-    });
     let _ = writeln!(s, "<text x=\"10\" y=\"20\" font-size=\"14\">{}</text>", xml(&spec.title));
-    let _ = writeln!(s, "<text x=\"10\" y=\"38\">{}</text>", xml(&label));
+    let _ = writeln!(s, "<text x=\"10\" y=\"38\">{}</text>", xml(label));
     for (r, row) in spec.row.iter().enumerate() {
         let y = top + row_h * (r as f64 + 0.5);
         let _ = writeln!(s, "<text x=\"10\" y=\"{:.1}\">{}</text>", y + 4.0, xml(&row.name));
@@ -321,7 +420,7 @@ pub fn to_svg(spec: &AblationSpec, cells: &[Cell]) -> String {
         let bottom = top + row_h * rows as f64;
         let _ =
             writeln!(s, "<line x1=\"{zero:.1}\" y1=\"{top}\" x2=\"{zero:.1}\" y2=\"{bottom:.1}\" stroke=\"#888\"/>");
-        for tick in [-span, -span / 2.0, span / 2.0, span] {
+        for tick in [-20.0, -10.0, 10.0, 20.0] {
             let x = to_x(tick / 100.0);
             let _ = writeln!(
                 s,
@@ -329,13 +428,12 @@ pub fn to_svg(spec: &AblationSpec, cells: &[Cell]) -> String {
                 bottom + 16.0
             );
         }
-        for c in cells.iter().filter(|c| c.measure == m) {
-            let Some(p) = c.summary.paired.first() else { continue };
-            let y = top + row_h * (c.row as f64 + 0.5);
-            let (a, b, x) = (to_x(p.interval_low), to_x(p.interval_high), to_x(p.difference));
-            let color = if p.interval_low > 0.0 {
+        for d in dots.iter().filter(|d| d.measure == m) {
+            let y = top + row_h * (d.row as f64 + 0.5);
+            let (a, b, x) = (to_x(d.low), to_x(d.high), to_x(d.difference));
+            let color = if d.low > 0.0 {
                 "#1a7f37"
-            } else if p.interval_high < 0.0 {
+            } else if d.high < 0.0 {
                 "#cf222e"
             } else {
                 "#444"

@@ -68,6 +68,13 @@ fn every_cell_is_the_paired_run_of_its_configuration() {
     assert!(md.contains("| one sweep |") && md.contains("naps − pos"), "{md}");
     let svg = ablation::to_svg(&spec, &cells);
     assert_eq!(svg.matches("<circle").count(), 2);
+    // The plot redrawn from the CSV alone is the same plot.
+    let dots = ablation::dots_from_csv(&spec, &csv, "ablation.csv").unwrap();
+    assert_eq!(dots, ablation::dots(&cells));
+    assert_eq!(ablation::plot(&spec, &dots, "naps − pos, points (95 % CI)"), svg);
+    let bad = csv.replace("\"one sweep\"", "\"two sweeps\"");
+    let e = ablation::dots_from_csv(&spec, &bad, "ablation.csv").unwrap_err();
+    assert!(e.to_string().contains("unknown row 'two sweeps'"), "{e}");
     // Deterministic: the same file gives the same bytes.
     let again = ablation::run(&spec, &scorers, 3, "f.toml", &|_, _, _| {}).unwrap();
     assert_eq!(ablation::to_csv(&spec, &again), csv);
