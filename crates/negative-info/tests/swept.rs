@@ -75,7 +75,7 @@ fn case(sweeps: std::ops::RangeInclusive<usize>, lo: f64, hi: f64) -> impl Strat
 }
 
 proptest! {
-    #![proptest_config(fixed(384, 0x5EC7))]
+    #![proptest_config(fixed(2048, 0x5EC7))]
 
     /// (1) One sector at the robot: the y-slice union quadrature and the
     /// polar quadrature are independent methods for the same integral.
@@ -158,16 +158,76 @@ fn x_slice(s: &Sector, a: &Vec2, x: f64, out: &mut Vec<(f64, f64)>) {
     }
 }
 
+/// Every point where a boundary piece of one sweep crosses one of another:
+/// there the merged slice changes and the integrand has a kink at an
+/// abscissa no fixed panel knows. Pieces in parametric form: the edges
+/// `a + t·(cos α, ±sin α)`, `t ∈ [0, R]`, and the arc `a + R·(cos b, sin b)`,
+/// `|b| ≤ α`; segment × segment by a 2×2 solve, segment × arc by the
+/// quadratic in `t`, arc × arc by the law of cosines.
+fn boundary_crossings(s: &Sector, apexes: &[Vec2]) -> Vec<Vec2> {
+    let (r, alpha) = (s.range(), s.half_angle());
+    let edges = [Vec2::new(alpha.cos(), alpha.sin()), Vec2::new(alpha.cos(), -alpha.sin())];
+    let on_arc = |c: &Vec2, p: &Vec2| {
+        let d = p - c;
+        d[1].atan2(d[0]).abs() <= alpha + 1e-12
+    };
+    let in_t = |t: f64| (-1e-12 * r..=r * (1.0 + 1e-12)).contains(&t);
+    let mut out = Vec::new();
+    for (i, a) in apexes.iter().enumerate() {
+        for b in &apexes[i + 1..] {
+            for (ea, eb) in edges.iter().flat_map(|ea| edges.iter().map(move |eb| (ea, eb))) {
+                // a + t·ea = b + u·eb.
+                let det = -ea[0] * eb[1] + ea[1] * eb[0];
+                if det != 0.0 {
+                    let d = b - a;
+                    let t = (-d[0] * eb[1] + d[1] * eb[0]) / det;
+                    let u = (ea[0] * d[1] - ea[1] * d[0]) / det;
+                    if in_t(t) && in_t(u) {
+                        out.push(a + ea * t);
+                    }
+                }
+            }
+            for (start, e, centre) in edges.iter().flat_map(|e| [(a, e, b), (b, e, a)]) {
+                // |start + t·e − centre|² = R²: t² + 2t·e·w + |w|² − R² = 0, w = start − centre.
+                let w = start - centre;
+                let (half_b, c) = (e.dot(&w), w.norm_squared() - r * r);
+                let disc = half_b * half_b - c;
+                if disc >= 0.0 {
+                    for t in [-half_b - disc.sqrt(), -half_b + disc.sqrt()] {
+                        let p = start + e * t;
+                        if in_t(t) && on_arc(centre, &p) {
+                            out.push(p);
+                        }
+                    }
+                }
+            }
+            let d = b - a;
+            let dist = d.norm();
+            if dist > 0.0 && dist <= 2.0 * r {
+                let (phi, beta) = (d[1].atan2(d[0]), (0.5 * dist / r).acos());
+                for ang in [phi - beta, phi + beta] {
+                    let p = a + Vec2::new(r * ang.cos(), r * ang.sin());
+                    if on_arc(a, &p) && on_arc(b, &p) {
+                        out.push(p);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
 /// `Φ(b) − Φ(a)`, `a ≤ b`.
 fn normal_mass(a: f64, b: f64) -> f64 {
     0.5 * (erfc(-b / SQRT_2) - erfc(-a / SQRT_2))
 }
 
 /// The union's mass by slicing in x: `∫ N(x; μ_x, σ_xx)·Σ_j [Φ((hi_j − m)/s) − Φ((lo_j − m)/s)] dx`
-/// with `y | x ~ N(m(x), s²)`, the intervals merged, over `panels` equal
-/// panels of 8-point Gauss–Legendre, each also cut at the kinks of the slice
-/// (each apex's `a_x`, `a_x + R·cos α`, `a_x ± R`).
-fn x_slice_reference(g: &Gaussian2, fp: &Footprint, panels: usize) -> f64 {
+/// with `y | x ~ N(m(x), s²)`, the intervals merged, by 8-point
+/// Gauss–Legendre on about `panels·refine` panels, cut at the kinks of the
+/// slice: each apex's `a_x`, `a_x + R·cos α`, `a_x ± R`, and the abscissae of
+/// the crossings of different sweeps' boundaries ([`boundary_crossings`]).
+fn x_slice_reference(g: &Gaussian2, fp: &Footprint, panels: usize, refine: usize) -> f64 {
     let (sxx, sxy, syy) = (g.cov[(0, 0)], 0.5 * (g.cov[(0, 1)] + g.cov[(1, 0)]), g.cov[(1, 1)]);
     let (mx, my) = (g.mean[0], g.mean[1]);
     let sx = sxx.sqrt();
@@ -181,15 +241,15 @@ fn x_slice_reference(g: &Gaussian2, fp: &Footprint, panels: usize) -> f64 {
     if lo >= hi {
         return 0.0;
     }
-    let mut cuts: Vec<f64> = (0..=panels).map(|i| lo + (hi - lo) * i as f64 / panels as f64).collect();
+    let mut kinks = Vec::new();
     for a in fp.apexes() {
-        for c in [a[0], a[0] + r * s.half_angle().cos(), a[0] + r, a[0] - r] {
-            if c > lo && c < hi {
-                cuts.push(c);
-            }
-        }
+        kinks.extend([a[0], a[0] + r * s.half_angle().cos(), a[0] + r, a[0] - r]);
     }
-    cuts.sort_by(f64::total_cmp);
+    kinks.extend(boundary_crossings(s, fp.apexes()).iter().map(|p| p[0]));
+    kinks.retain(|c| *c > lo && *c < hi);
+    kinks.push(lo);
+    kinks.push(hi);
+    kinks.sort_by(f64::total_cmp);
     let integrand = |x: f64| {
         let mut iv = Vec::with_capacity(2 * fp.apexes().len());
         for a in fp.apexes() {
@@ -215,19 +275,30 @@ fn x_slice_reference(g: &Gaussian2, fp: &Footprint, panels: usize) -> f64 {
         let t = (x - mx) / sx;
         (-0.5 * t * t).exp() / (sx * (2.0 * PI).sqrt()) * mass
     };
-    cuts.windows(2).map(|w| gauss_legendre(&integrand, w[0], w[1])).sum()
+    // Each piece between kinks, mapped by the smoothstep x = x₀ + L·t²(3 − 2t)
+    // (dx/dt = 6L·t(1 − t)), which turns a square-root end `√(x₁ − x)` into a
+    // smooth `∝ (1 − t)`; then ⌈N·L/span⌉·refine equal panels in t: doubling
+    // `refine` halves every panel (nested rules).
+    let mut total = 0.0;
+    for w in kinks.windows(2) {
+        let (x0, len) = (w[0], w[1] - w[0]);
+        let mapped = |t: f64| integrand(x0 + len * t * t * (3.0 - 2.0 * t)) * 6.0 * len * t * (1.0 - t);
+        let m = ((panels as f64 * len / (hi - lo)).ceil() as usize).max(1) * refine;
+        total += (0..m).map(|i| gauss_legendre(&mapped, i as f64 / m as f64, (i + 1) as f64 / m as f64)).sum::<f64>();
+    }
+    total
 }
 
 /// (2) 2–6 sweeps against the x-slice reference.
 ///
-/// Tolerance: the reference's integrand in x is continuous with kinks (its
-/// known kinks are panel ends; the points where two sweeps' intervals start
-/// to overlap are not) and square-root ends at `a_x ± R`, so composite
-/// Gauss–Legendre converges at least as `h^1.5`: the error of `Q_{2N}` is at
-/// most `1/(2^1.5 − 1) < 0.55` of `|Q_N − Q_{2N}|`, and we allow twice that
-/// estimate, plus the union's tolerance 1e-9 and 1e-12 of summation round-off.
-/// The Gaussians keep σ ≥ 0.05·R so that N = 2000 panels resolve them
-/// (thin Gaussians are test (1)'s).
+/// Tolerance: the reference's integrand in x is smooth between its kinks,
+/// which are all piece ends, and the smoothstep map removes the square-root
+/// ends at `a_x ± R`, so each piece's integrand is smooth and the nested
+/// composite rules converge fast (8-point Gauss–Legendre: error ∝ h¹⁶): the
+/// error of `Q_{2N}` is far below `|Q_N − Q_{2N}|`. We allow twice that
+/// estimate, plus the union's tolerance 1e-9 and 1e-12 of summation
+/// round-off. The Gaussians keep σ ≥ 0.05·R so that N = 2000 panels resolve
+/// them (thin Gaussians are test (1)'s).
 #[test]
 fn union_of_sweeps_matches_an_x_slice_quadrature() {
     let tol = 1e-9;
@@ -244,14 +315,14 @@ fn union_of_sweeps_matches_an_x_slice_quadrature() {
             },
         )
     });
-    let mut runner = TestRunner::new(fixed(48, 0xA11CE));
+    let mut runner = TestRunner::new(fixed(192, 0xA11CE));
     let worst = Cell::new(0.0f64);
     runner
         .run(&strategy, |(g, fp)| {
             let u = union_estimate(&exact, &g, &fp).unwrap();
             prop_assert!(u.converged, "{u:?}");
-            let coarse = x_slice_reference(&g, &fp, 2000);
-            let fine = x_slice_reference(&g, &fp, 4000);
+            let coarse = x_slice_reference(&g, &fp, 2000, 1);
+            let fine = x_slice_reference(&g, &fp, 2000, 2);
             let estimate = (coarse - fine).abs();
             let diff = (u.value - fine).abs();
             worst.set(worst.get().max(diff));
@@ -295,7 +366,7 @@ fn coincident_sweeps_are_one_sector_and_disjoint_sweeps_add_up() {
 }
 
 proptest! {
-    #![proptest_config(fixed(128, 0x3030))]
+    #![proptest_config(fixed(512, 0x3030))]
 
     /// (3) `max_i P(S_i) ≤ P(∪S_i) ≤ Σ_i P(S_i)`, and each sweep added can
     /// only add mass. Tolerances: every quadrature is within τ = 1e-9, so
@@ -464,8 +535,11 @@ proptest! {
 /// (b) Two overlapping sweeps: where their x-intervals start to overlap the
 /// slice mass has a kink inside a piece, and the Gauss–Kronrod error estimate
 /// |K₁₅ − G₇| missed the error: at tolerance 1e-9 the result was 2.7·10⁻⁸
-/// off (claimed error 9.8·10⁻¹⁰). The reference is the x-slice quadrature at
-/// 16 000 panels, whose error is below twice its change from 8 000 (test (2)).
+/// off (claimed error 9.8·10⁻¹⁰). The reference is the x-slice quadrature
+/// with twice 8 000 panels, whose error is below twice its change from 8 000
+/// (test (2)), plus a floor of 5·10⁻¹²: on these sectors the polar, y-slice
+/// and x-slice quadratures, each claiming 10⁻¹³, differ by up to 5.5·10⁻¹²
+/// (measured), so agreement is not asked below that.
 #[test]
 fn union_resolves_a_spike_at_the_apex_and_kinks_where_sweeps_overlap() {
     // (a)
@@ -493,11 +567,11 @@ fn union_resolves_a_spike_at_the_apex_and_kinks_where_sweeps_overlap() {
     let s = Sector::new(5.0, 1.051_128_526_126_383_6).unwrap();
     let apexes = [Vec2::new(-0.422_536_393_053_196_46, 0.526_104_067_389_857_5), Vec2::new(-1.236_698_571_466_887, -1.976_393_738_327_550_3)];
     let fp = Footprint::swept(s, &apexes).unwrap();
-    let (coarse, fine) = (x_slice_reference(&g, &fp, 8000), x_slice_reference(&g, &fp, 16000));
+    let (coarse, fine) = (x_slice_reference(&g, &fp, 8000, 1), x_slice_reference(&g, &fp, 8000, 2));
     for tol in [1e-6, 1e-9, 1e-12] {
         let u = union_estimate(&Exact::new(tol).unwrap(), &g, &fp).unwrap();
         assert!(u.converged);
         let diff = (u.value - fine).abs();
-        assert!(diff <= tol + 2.0 * (coarse - fine).abs() + 1e-12, "tol {tol}: {} vs {fine}: {diff:e}", u.value);
+        assert!(diff <= tol + 2.0 * (coarse - fine).abs() + 5e-12, "tol {tol}: {} vs {fine}: {diff:e}", u.value);
     }
 }
