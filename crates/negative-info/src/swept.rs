@@ -81,7 +81,7 @@ pub fn union_estimate(exact: &Exact, g: &Gaussian2, footprint: &Footprint) -> Re
     let y_lo = apexes.iter().map(|a| a[1]).fold(f64::INFINITY, f64::min) - half_height;
     let y_hi = apexes.iter().map(|a| a[1]).fold(f64::NEG_INFINITY, f64::max) + half_height;
     let (lo, hi) = (y_lo.max(my - 10.0 * sy), y_hi.min(my + 10.0 * sy));
-    if !(lo < hi) {
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
         return Ok(ExactEstimate { value: 0.0, error: 0.0, intervals: 0, converged: true });
     }
     let cot = alpha.cos() / alpha.sin();
@@ -170,7 +170,7 @@ fn boundary_cuts(
         // (u + q·y)² + (y − v)² = R²  ⇔  (1 + q²)y² + 2(qu − v)y + u² + v² − R² = 0.
         let (qa, qb, qc) = (1.0 + q * q, q * u - v, u * u + v * v - range * range);
         let disc = qb * qb - qa * qc;
-        if !(disc >= 0.0) {
+        if disc.is_nan() || disc < 0.0 {
             return [None, None];
         }
         let root = disc.sqrt();
@@ -185,11 +185,9 @@ fn boundary_cuts(
         for p2 in &pieces[i + 1..] {
             points.clear();
             match (*p1, *p2, line(p1), line(p2)) {
-                (_, _, Some((a1, b1)), Some((a2, b2))) => {
-                    if b1 != b2 {
-                        let y = (a2 - a1) / (b1 - b2);
-                        points.push((a1 + b1 * y, y));
-                    }
+                (_, _, Some((a1, b1)), Some((a2, b2))) if b1 != b2 => {
+                    let y = (a2 - a1) / (b1 - b2);
+                    points.push((a1 + b1 * y, y));
                 }
                 (_, Piece::Arc { a }, Some(l), None) | (Piece::Arc { a }, _, None, Some(l)) => {
                     points.extend(line_circle(l, a).into_iter().flatten());
@@ -222,12 +220,10 @@ fn boundary_cuts(
         points.clear();
         let mut slopes = [0.0f64; 2];
         match (*piece, line(piece)) {
-            (_, Some((p, q))) => {
-                if q != qm {
-                    let y = (pm - p) / (q - qm);
-                    points.push((p + q * y, y));
-                    slopes[0] = q;
-                }
+            (_, Some((p, q))) if q != qm => {
+                let y = (pm - p) / (q - qm);
+                points.push((p + q * y, y));
+                slopes[0] = q;
             }
             (Piece::Arc { a }, None) => {
                 for (k, pt) in line_circle(mean_line, a).into_iter().flatten().enumerate() {
