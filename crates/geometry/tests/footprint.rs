@@ -31,12 +31,11 @@ fn footprint() -> impl Strategy<Value = Footprint> {
     sector().prop_flat_map(|s| {
         let r = s.range();
         let along = (0.0..2.0 * r, 1..=MAX_SWEEPS).prop_map(move |(adv, k)| Footprint::along_step(s, adv, k));
-        let free = proptest::collection::vec((-1.5 * r..0.5 * r, -0.5 * r..0.5 * r), 1..=MAX_SWEEPS).prop_map(
-            move |a| {
+        let free =
+            proptest::collection::vec((-1.5 * r..0.5 * r, -0.5 * r..0.5 * r), 1..=MAX_SWEEPS).prop_map(move |a| {
                 let apexes: Vec<Vec2> = a.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
                 Footprint::swept(s, &apexes).unwrap()
-            },
-        );
+            });
         prop_oneof![along, free]
     })
 }

@@ -112,9 +112,11 @@ proptest! {
 
 /// 8-point Gauss–Legendre nodes (positive half) and weights on [−1, 1].
 #[allow(clippy::excessive_precision)]
-const GL_X: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329_0, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
+const GL_X: [f64; 4] =
+    [0.183_434_642_495_649_8, 0.525_532_409_916_329_0, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
 #[allow(clippy::excessive_precision)]
-const GL_W: [f64; 4] = [0.362_683_783_378_362_0, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
+const GL_W: [f64; 4] =
+    [0.362_683_783_378_362_0, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
 
 fn gauss_legendre(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
     let (c, h) = (0.5 * (a + b), 0.5 * (b - a));
@@ -326,8 +328,11 @@ fn union_of_sweeps_matches_an_x_slice_quadrature() {
             let estimate = (coarse - fine).abs();
             let diff = (u.value - fine).abs();
             worst.set(worst.get().max(diff));
-            prop_assert!(diff <= tol + 2.0 * estimate + 1e-12,
-                "union {} vs x-slices {fine} (coarse {coarse}): |diff| {diff:e} for {g:?} {fp:?}", u.value);
+            prop_assert!(
+                diff <= tol + 2.0 * estimate + 1e-12,
+                "union {} vs x-slices {fine} (coarse {coarse}): |diff| {diff:e} for {g:?} {fp:?}",
+                u.value
+            );
             Ok(())
         })
         .unwrap();
@@ -565,7 +570,10 @@ fn union_resolves_a_spike_at_the_apex_and_kinks_where_sweeps_overlap() {
         Mat2::new(6.268_883_983_760_867, 5.239_115_972_730_492, 5.239_115_972_730_492, 15.420_935_787_924_616),
     );
     let s = Sector::new(5.0, 1.051_128_526_126_383_6).unwrap();
-    let apexes = [Vec2::new(-0.422_536_393_053_196_46, 0.526_104_067_389_857_5), Vec2::new(-1.236_698_571_466_887, -1.976_393_738_327_550_3)];
+    let apexes = [
+        Vec2::new(-0.422_536_393_053_196_46, 0.526_104_067_389_857_5),
+        Vec2::new(-1.236_698_571_466_887, -1.976_393_738_327_550_3),
+    ];
     let fp = Footprint::swept(s, &apexes).unwrap();
     let (coarse, fine) = (x_slice_reference(&g, &fp, 8000, 1), x_slice_reference(&g, &fp, 8000, 2));
     for tol in [1e-6, 1e-9, 1e-12] {
