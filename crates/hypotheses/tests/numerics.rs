@@ -167,22 +167,23 @@ fn an_overflowing_score_is_a_counted_rejection() {
     }
 }
 
-/// A minimum score above every child's: the tree dies, says so, and keeps
-/// the predicted ML hypothesis, so it can still be asked for its estimate.
+/// A minimum score above every child's: the threshold never kills the tree —
+/// the best child of the step survives, every other child is counted as
+/// pruned, and the survivor is a sane estimate.
 #[test]
-fn a_tree_whose_every_child_is_pruned_reports_extinction() {
+fn a_minimum_score_above_every_child_keeps_the_best_child() {
     let prior = [gaussian(8.0, 0.0, 0.01)];
     for mut cfg in configs(noise()) {
         cfg.min_score = 1e9;
         let what = format!("{} / {}", cfg.scorer, cfg.negative_info.method.name());
         let mut tree = HypothesisTree::new(cfg, Pose2::identity(), &diag3(0.01, 0.01, 1e-6), &prior).unwrap();
         let scan = Scan::new(vec![observe(&Pose2::new(1.0, 0.0, 0.0), &Vec2::new(8.0, 0.0))]);
-        let err = tree.step(&Pose2::new(1.0, 0.0, 0.0), &diag3(1e-2, 1e-2, 1e-4), &scan).unwrap_err();
-        assert_eq!(err, TreeError::Extinct { step: 1 }, "{what}");
+        let report = tree.step(&Pose2::new(1.0, 0.0, 0.0), &diag3(1e-2, 1e-2, 1e-4), &scan).unwrap();
         let d = tree.diagnostics();
-        assert_eq!((d.children, d.min_score_prunes), (2, 2), "{what}: the match and the star: {d:?}");
-        assert_eq!(tree.hypotheses().len(), 1, "{what}");
-        assert!((tree.ml().robot().x - 1.0).abs() < 1e-12, "{what}: the predicted ML is kept");
+        assert_eq!((d.children, d.min_score_prunes), (2, 1), "{what}: the match and the star, one pruned: {d:?}");
+        assert_eq!((report.survivors, tree.hypotheses().len()), (1, 1), "{what}");
+        // The match (λ = 12 against a small D) outranks the star: it is the one kept.
+        assert_eq!(tree.ml().associations_at(1).unwrap(), &[naps_hypotheses::Association::Matched(0)], "{what}");
         tree.ml().state().check_covariance().unwrap();
     }
 }
