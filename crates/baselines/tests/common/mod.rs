@@ -171,3 +171,161 @@ pub fn exhaustive<I: Innovations>(compat: &Compatibility<I>, ties: TieBreak) -> 
     let (a, _, d2) = best.expect("the all-star assignment is always in the space");
     (a, d2)
 }
+
+/// Draws from a list of uniform `[0, 1)` numbers (a proptest input), in
+/// turn and cyclically: the problem builders below are deterministic
+/// functions of that list, so proptest can shrink it.
+pub struct Draws<'a> {
+    u: &'a [f64],
+    i: usize,
+}
+
+impl<'a> Draws<'a> {
+    pub fn new(u: &'a [f64]) -> Self {
+        assert!(!u.is_empty());
+        Draws { u, i: 0 }
+    }
+    pub fn next(&mut self) -> f64 {
+        let x = self.u[self.i % self.u.len()];
+        self.i += 1;
+        x
+    }
+    pub fn uniform(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.next()
+    }
+    pub fn index(&mut self, n: usize) -> usize {
+        ((self.next() * n as f64) as usize).min(n - 1)
+    }
+}
+
+/// A random problem in the reference's form: `n` predictions (often
+/// clustered, sometimes with an exact twin), a dense correlated `HPHᵀ`,
+/// `m` measurements near features or clutter, a noise per measurement.
+pub fn matrix_problem(m: usize, n: usize, u: &[f64]) -> naps_baselines::MatrixPrediction {
+    let mut d = Draws::new(u);
+    let clustered = d.next() < 0.6;
+    let mut h: Vec<RangeBearing> = Vec::with_capacity(n);
+    for k in 0..n {
+        if clustered && k > 0 {
+            let b = h[0];
+            h.push(RangeBearing::new(b.range + d.uniform(-1.0, 1.0), b.bearing + d.uniform(-0.05, 0.05)));
+        } else {
+            h.push(RangeBearing::new(d.uniform(4.0, 18.0), d.uniform(-0.9, 0.9)));
+        }
+    }
+    let dim = 2 * n;
+    let cols = dim + 1;
+    let a: Vec<f64> = (0..dim * cols).map(|_| d.uniform(-1.0, 1.0)).collect();
+    let mut c = vec![0.0; dim * dim];
+    for i in 0..dim {
+        for k in 0..dim {
+            c[i * dim + k] = (0..cols).map(|t| a[i * cols + t] * a[k * cols + t]).sum();
+        }
+    }
+    let sd: Vec<f64> =
+        (0..dim).map(|i| if i % 2 == 0 { d.uniform(0.05, 1.0) } else { d.uniform(0.005, 0.05) }).collect();
+    let mut hph = vec![0.0; dim * dim];
+    for i in 0..dim {
+        for k in 0..=i {
+            let v = sd[i] * sd[k] * c[i * dim + k] / (c[i * dim + i] * c[k * dim + k]).sqrt();
+            hph[i * dim + k] = v;
+            hph[k * dim + i] = v;
+        }
+    }
+    if n >= 2 && d.next() < 0.2 {
+        // Feature 1 an exact twin of feature 0: exact ties.
+        h[1] = h[0];
+        for i in 0..dim {
+            for r in 0..2 {
+                hph[(2 + r) * dim + i] = hph[r * dim + i];
+            }
+        }
+        for i in 0..dim {
+            for r in 0..2 {
+                hph[i * dim + 2 + r] = hph[i * dim + r];
+            }
+        }
+    }
+    let mut z = Vec::with_capacity(m);
+    let mut r = Vec::with_capacity(m);
+    for _ in 0..m {
+        let rj = Mat2::new(d.uniform(0.02, 0.4).powi(2), 0.0, 0.0, d.uniform(0.002, 0.02).powi(2));
+        let k = d.index(n);
+        let (s_r, s_b) =
+            ((hph[2 * k * dim + 2 * k] + rj[(0, 0)]).sqrt(), (hph[(2 * k + 1) * dim + 2 * k + 1] + rj[(1, 1)]).sqrt());
+        z.push(if d.next() < 0.8 {
+            RangeBearing::new(h[k].range + d.uniform(-2.0, 2.0) * s_r, h[k].bearing + d.uniform(-2.0, 2.0) * s_b)
+        } else {
+            RangeBearing::new(h[k].range + d.uniform(-3.0, 3.0), h[k].bearing + d.uniform(-0.2, 0.2))
+        });
+        r.push(rj);
+    }
+    naps_baselines::MatrixPrediction::new(h, hph, z, r).expect("a valid random problem")
+}
+
+/// A random SLAM problem: a robot, `n_prior` a-priori features ahead,
+/// `n_mapped` features mapped from earlier detections (correlated with the
+/// robot and each other), one prediction step, and `m` measurements taken by
+/// the sweeps of a swept footprint — from the features under a common robot
+/// error (so joint compatibility matters), or clutter.
+pub fn state_problem(
+    m: usize,
+    n_prior: usize,
+    n_mapped: usize,
+    u: &[f64],
+) -> (naps_ekf::SlamState, Vec<naps_baselines::Measurement>, naps_baselines::MeasurementNoise) {
+    use naps_geometry::{Footprint, Gaussian2, Sector, sensor};
+    let mut d = Draws::new(u);
+    let robot = Pose2::new(d.uniform(-5.0, 5.0), d.uniform(-5.0, 5.0), d.uniform(-3.0, 3.0));
+    let prr = Mat3::from_diagonal(&naps_geometry::Vec3::new(
+        d.uniform(0.1, 1.5).powi(2),
+        d.uniform(0.1, 1.5).powi(2),
+        d.uniform(0.01, 0.08).powi(2),
+    ));
+    let mut state = naps_ekf::SlamState::new(robot, &prr).expect("finite");
+    let ahead = |d: &mut Draws| {
+        let (rg, b) = (d.uniform(4.0, 16.0), d.uniform(-0.8, 0.8));
+        Vec2::new(robot.x + rg * (robot.theta + b).cos(), robot.y + rg * (robot.theta + b).sin())
+    };
+    // Half the maps are a row across the heading, spaced about the robot's σ: ambiguous.
+    let row = d.next() < 0.5;
+    let (start, spacing) = (ahead(&mut d), d.uniform(1.0, 3.0));
+    let across = Vec2::new(-robot.theta.sin(), robot.theta.cos());
+    for k in 0..n_prior {
+        let mean = if row { start + across * (spacing * k as f64) } else { ahead(&mut d) };
+        let cov = Mat2::new(d.uniform(0.05, 1.0).powi(2), 0.0, 0.0, d.uniform(0.05, 1.0).powi(2));
+        state.add_prior_feature(&Gaussian2::new(mean, cov).expect("SPD")).expect("finite");
+    }
+    let r = Mat2::new(d.uniform(0.03, 0.3).powi(2), 0.0, 0.0, d.uniform(0.003, 0.02).powi(2));
+    let noise = naps_baselines::MeasurementNoise { r, range_per_metre: if d.next() < 0.3 { 0.01 } else { 0.0 } };
+    for _ in 0..n_mapped {
+        let z = RangeBearing::new(d.uniform(4.0, 16.0), d.uniform(-0.8, 0.8));
+        state.augment(&z, &noise.at(z.range)).expect("finite");
+    }
+    let q = Mat3::from_diagonal(&naps_geometry::Vec3::new(0.01, 0.01, 0.0004));
+    state.predict(&Pose2::new(1.0, 0.0, 0.02), &q).expect("finite");
+    let footprint = Footprint::along_step(Sector::new(20.0, 1.2).expect("a sector"), 2.0, 3);
+    let now = state.robot();
+    // The truth: a common robot error, each feature off its mean a little.
+    let truth =
+        Pose2::new(now.x + d.uniform(-1.0, 1.0), now.y + d.uniform(-1.0, 1.0), now.theta + d.uniform(-0.05, 0.05));
+    let n = state.n_features();
+    let scan = (0..m)
+        .map(|_| {
+            let mount = footprint.mount(d.index(3));
+            let z = if n > 0 && d.next() < 0.8 {
+                let f = state.feature(d.index(n)).expect("in range")
+                    + Vec2::new(d.uniform(-0.3, 0.3), d.uniform(-0.3, 0.3));
+                let z = sensor::observe(&truth.compose(&mount), &f);
+                RangeBearing::new(
+                    z.range + d.uniform(-2.0, 2.0) * r[(0, 0)].sqrt(),
+                    z.bearing + d.uniform(-2.0, 2.0) * r[(1, 1)].sqrt(),
+                )
+            } else {
+                RangeBearing::new(d.uniform(3.0, 18.0), d.uniform(-1.0, 1.0))
+            };
+            naps_baselines::Measurement::new(z, mount)
+        })
+        .collect();
+    (state, scan, noise)
+}
