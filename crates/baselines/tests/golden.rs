@@ -22,6 +22,8 @@
 //! the same answers. The predictions of `StatePrediction` agree with the
 //! driver's `h` and `HPHᵀ` to 1e-9 (relative to the largest entry).
 
+#![allow(clippy::unwrap_used, clippy::panic)]
+
 mod common;
 
 use common::*;

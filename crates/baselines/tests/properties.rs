@@ -16,6 +16,8 @@
 //! exhaustive search calls the same `joint_sq` on the same pairings in the
 //! same order), so equalities are exact.
 
+#![allow(clippy::unwrap_used, clippy::panic)]
+
 mod common;
 
 use common::*;

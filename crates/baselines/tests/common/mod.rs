@@ -1,6 +1,6 @@
 //! Shared by the tests: the golden fixture's reader and an exhaustive
 //! search written independently of the crate's branch and bound.
-#![allow(dead_code)]
+#![allow(clippy::unwrap_used, clippy::panic, dead_code)]
 
 use naps_baselines::{Compatibility, Innovations, TieBreak};
 use naps_geometry::{Mat2, Mat3, Pose2, RangeBearing, Vec2};
