@@ -131,6 +131,25 @@ impl<I: Innovations> Search<'_, I> {
 /// Ties as `config.ties` says. The bound cuts only subtrees that cannot
 /// replace the best, so the answer is the one an exhaustive search in the
 /// same order would give (`tests/properties.rs`).
+///
+/// ```
+/// use naps_baselines::{Compatibility, JcbbConfig, MatrixPrediction, jcbb};
+/// use naps_geometry::{Mat2, RangeBearing};
+/// // Two features 1 m apart in range, each σ = 0.5 m, uncorrelated; one
+/// // measurement between them, nearer the second.
+/// let h = vec![RangeBearing::new(10.0, 0.0), RangeBearing::new(11.0, 0.0)];
+/// let mut hph = vec![0.0; 16];
+/// for (i, v) in [0.25, 1e-4, 0.25, 1e-4].into_iter().enumerate() {
+///     hph[i * 4 + i] = v;
+/// }
+/// let z = vec![RangeBearing::new(10.6, 0.0)];
+/// let r = vec![Mat2::new(0.01, 0.0, 0.0, 1e-4)];
+/// let compat = Compatibility::new(MatrixPrediction::new(h, hph, z, r)?, 0.95)?;
+/// assert_eq!(compat.candidates(0), [0, 1]);
+/// let first = jcbb(&compat, &JcbbConfig::default());
+/// assert_eq!(first.assignment, [Some(0)]); // the first found of the two single pairings
+/// # Ok::<(), naps_baselines::BaselineError>(())
+/// ```
 pub fn jcbb<I: Innovations>(compat: &Compatibility<I>, config: &JcbbConfig) -> JcbbOutcome {
     let m = compat.n_measurements();
     let mut reachable = vec![0; m + 1];
