@@ -14,7 +14,10 @@
 //! *individually compatible* when `d²_jf ≤ χ²₂(p)`. A set of `k` pairings is
 //! tested on its stacked innovation `ν = [ν_{j_a f_a}]` with
 //! `S_J = H_J P H_Jᵀ + R_J` (off-diagonal blocks from the shared robot and
-//! map uncertainty): `νᵀS_J⁻¹ν ≤ χ²_{2k}(p)`, *joint compatibility*.
+//! map uncertainty): `νᵀS_J⁻¹ν ≤ χ²_{2k}(p)`, *joint compatibility*. `R`
+//! may grow with range as the tree's does ([`MeasurementNoise`]: at the
+//! feature's predicted distance from the sensor for gating, at the measured
+//! range for a new feature).
 //!
 //! ## The math, term by term
 //!
@@ -43,8 +46,8 @@
 //! It never tests the pairings jointly: two pairings that are each plausible
 //! but not together (both innovations pulling the shared robot pose apart)
 //! are accepted — the failure JCBB was invented for. So NN can pair *more*
-//! measurements than JCBB, never more jointly compatible ones: when NN's
-//! assignment is jointly compatible, JCBB pairs at least as many.
+//! measurements than JCBB; but when NN's assignment is jointly compatible
+//! (in the sense below), JCBB pairs at least as many.
 //!
 //! ## Joint Compatibility Branch and Bound (JCBB)
 //!
@@ -67,7 +70,9 @@
 //!
 //! **Bound.** A node at measurement `j` with `k` pairings can reach at most
 //! `k + (measurements from j on that have a candidate)` pairings; a branch
-//! that cannot beat the best so far is cut. Under [`TieBreak::FirstFound`]
+//! that cannot beat the best so far is cut — the standard bound, counting
+//! only the measurements left that have a candidate (as the reference's does;
+//! tighter than counting all, and as exact). Under [`TieBreak::FirstFound`]
 //! "beat" means strictly more pairings, so the bound never changes the
 //! answer; under [`TieBreak::SmallestDistance`] an equal count is still
 //! explored.
@@ -80,8 +85,9 @@
 //!
 //! **Cost.** Each extension recomputes `S_J` and its Cholesky factor
 //! (`O(k³)`, `k ≤ min(m, n)`), not Neira & Tardós' incremental update: a
-//! scan's `k` is a handful. The tree is exponential in the worst case; the
-//! bound keeps unambiguous scans near-linear ([`SearchStats`] counts).
+//! scan's `k` is a handful. The interpretation tree is exponential in the
+//! worst case; on an unambiguous scan the bound leaves one path of `m + 1`
+//! nodes ([`SearchStats`] counts what a search did).
 //!
 //! ## Against the reference implementation
 //!
@@ -91,8 +97,11 @@
 //! it and how to regenerate). Two documented differences: the reference does
 //! not require distinct features (a feature may pair with two measurements,
 //! and its NN pairs every measurement with its nearest feature, taken or
-//! not); its gates are strict (`<`) where the tree's and these are `≤`. Where
-//! the reference's answer pairs distinct features, ours is the same.
+//! not); its gates are strict (`<`) where the tree's and these are `≤`. Of
+//! the 300 cases, the reference's JCBB pairs distinct features in 270, and
+//! ours is the same in all 270 (through `MatrixPrediction`, and through a
+//! `SlamState` for the 197 of them that have a state); in the other 30 ours
+//! pairs no more than the reference. NN is checked on all 300.
 //!
 //! ## Errors, not panics
 //!
