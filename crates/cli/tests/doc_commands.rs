@@ -287,6 +287,11 @@ fn scratch() -> PathBuf {
         std::fs::copy(&path, dir.join("fixtures/figures").join(path.file_name().unwrap())).unwrap();
     }
     std::fs::copy(root().join("fixtures/ablation.toml"), dir.join("fixtures/ablation.toml")).unwrap();
+    std::fs::create_dir_all(dir.join("fixtures/profiles")).unwrap();
+    for entry in std::fs::read_dir(root().join("fixtures/profiles")).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, dir.join("fixtures/profiles").join(path.file_name().unwrap())).unwrap();
+    }
     std::fs::write(dir.join("my.toml"), "[world]\nvisibility = 0.5\n").unwrap();
     dir
 }

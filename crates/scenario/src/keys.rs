@@ -340,7 +340,7 @@ impl Config {
                 "mission",
                 "survey_overshoot",
                 float(m.survey_overshoot),
-                "× spacing, how far the survey leaves the field north and south; the nominal start is as far south [docs/MODEL.md]",
+                "× spacing, how far the survey leaves the field north and south; the nominal start is as far south [thesis §4.1.1; docs/MODEL.md]",
             ),
             k(
                 "mission",

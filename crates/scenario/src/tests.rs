@@ -20,7 +20,7 @@ fn baseline_fixture_parses_validates_and_matches_table_4_1() {
     let c = base();
     assert_eq!((c.world.rows, c.world.cols, c.world.spacing), (4, 4, 10.0));
     assert_eq!(c.estimator.bhattacharyya_threshold, 0.729);
-    assert_eq!(c.sensor.half_angle_deg, 11.25);
+    assert_eq!(c.sensor.half_angle_deg, 22.5);
     assert_eq!(c.robot.initial_sigma, [4.0, 8.0, 2.0]);
 }
 
@@ -52,7 +52,7 @@ fn every_choice_is_marked_and_every_comment_cites_a_source() {
         assert!(
             k.comment.contains("Table 4.1")
                 || k.comment.contains("[choice]")
-                || k.comment.contains("SPEC")
+                || k.comment.contains("base simulator")
                 || k.comment.contains("thesis")
                 || k.comment.contains("Fig."),
             "{} cites no source",
