@@ -81,7 +81,7 @@ pub enum AblationError {
         /// Its name.
         name: String,
         /// The configuration error.
-        source: ConfigError,
+        source: Box<ConfigError>,
     },
     /// Flying a cell failed.
     #[error(transparent)]
@@ -142,7 +142,7 @@ pub fn cell_config(spec: &AblationSpec, row: usize, measure: usize, origin: &str
                 origin: origin.to_string(),
                 variant,
                 name: v.name.clone(),
-                source,
+                source: Box::new(source),
             })?;
         }
     }
@@ -363,7 +363,9 @@ fn split_csv(line: &str) -> Vec<String> {
         match (c, quoted) {
             ('"', true) if chars.peek() == Some(&'"') => {
                 chars.next();
-                fields.last_mut().map(|f| f.push('"'));
+                if let Some(f) = fields.last_mut() {
+                    f.push('"');
+                }
             }
             ('"', _) => quoted = !quoted,
             (',', false) => fields.push(String::new()),
