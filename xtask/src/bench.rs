@@ -8,7 +8,7 @@
 //! 3. Runs the example `mission_timings` (`crates/experiment/examples/`),
 //!    which times every mission alone on one thread: median, mean, p90, max
 //!    per scorer over the baseline missions, and the mean cost per mission at
-//!    every point and series of the six thesis sweeps (SPEC §8).
+//!    every point and series of the six thesis sweeps (the thesis' §4.2–4.3, docs/RESULTS.md).
 //! 4. The projection: per figure `Σ_points Σ_series n × mean ms`, divided by
 //!    the parallel speedup measured in 2 (or by the core count), with a 95 %
 //!    interval from the sampling error of the per-point means.

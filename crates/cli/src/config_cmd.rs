@@ -6,7 +6,7 @@ use std::path::PathBuf;
 /// The help text after the options of `naps config`.
 const AFTER_HELP: &str = "\
 A configuration file names only the keys it changes; it is merged over the
-embedded baseline (Table 4.1 of the thesis plus the SPEC's [choice]s), so
+embedded baseline (Table 4.1 of the thesis plus the [choice]s of docs/MODEL.md), so
 
     [world]
     visibility = 0.5
@@ -27,7 +27,7 @@ Examples:
 pub(crate) struct Args {
     /// Print the full effective configuration as canonical TOML: every key, its
     /// value, and a comment giving its unit and source ("Table 4.1", or
-    /// "[choice] SPEC §x: reason" for a value the thesis does not give).
+    /// "[choice] docs/MODEL.md: reason" for a value the thesis does not give).
     #[arg(long)]
     print: bool,
 

@@ -1,6 +1,6 @@
 //! Per-mission timings on one thread: the distribution of the cost of one
 //! baseline mission per scorer, and the cost per mission at every point of
-//! the six thesis sweeps (SPEC §8) for the projection of a full
+//! the six thesis sweeps (the thesis' §4.2–4.3, docs/RESULTS.md) for the projection of a full
 //! reproduction. Driven by `cargo xtask bench`, which formats the JSON.
 //!
 //! ```text
@@ -30,7 +30,7 @@
 //! The commit recorded is `git rev-parse --short HEAD` (or `$NAPS_COMMIT`,
 //! for a tree that is not a git checkout).
 //!
-//! The sweeps are hard-coded from SPEC §8 (values evenly spaced over the
+//! The sweeps are hard-coded from the thesis' §4.2–4.3, docs/RESULTS.md (values evenly spaced over the
 //! stated ranges): 4-2 visibility 0…1 (11 values; POS, NAPS v_ap = 0.9,
 //! NAPS v_ap = v), 4-4 D_offset 0…0.6 (7), 4-5 plan (3), 4-6 initial-σ
 //! coefficient 0…2.2 (12), 4-7 λ 0…24 (13), 4-8 feature σ 0…2 m (11); all
@@ -139,7 +139,7 @@ fn with_ni(base: &Config, ni: NiMethod) -> Config {
 /// One point of a sweep: its label, and per series (name, scorer, config).
 type Point = (String, f64, Vec<(&'static str, Scorer, Config)>);
 
-/// The six sweeps of SPEC §8: (figure, swept, thesis missions per series, points).
+/// The six sweeps of the thesis' §4.2–4.3, docs/RESULTS.md: (figure, swept, thesis missions per series, points).
 fn sweeps(base: &Config) -> Vec<(&'static str, &'static str, u64, Vec<Point>)> {
     let range = |lo: f64, hi: f64, n: usize| (0..n).map(move |i| lo + (hi - lo) * i as f64 / (n - 1) as f64);
     let two = |c: Config| vec![("pos", Scorer::Pos, c.clone()), ("naps", Scorer::Naps, c)];

@@ -1,6 +1,6 @@
 //! One mission: the simulated world, the robot's control loop, the tree.
 //!
-//! The loop of SPEC §3, one iteration per step:
+//! The loop of docs/MODEL.md, one iteration per step:
 //!
 //! 1. **Control** from the maximum-likelihood hypothesis: aim at the step's
 //!    goal (the survey waypoint of this step, or the target's position in

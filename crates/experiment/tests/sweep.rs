@@ -77,7 +77,7 @@ type FigureCase = (&'static str, &'static str, Vec<f64>, &'static [&'static str]
 
 #[test]
 fn every_figure_file_has_the_thesis_values() {
-    // (stem, path, values, series, n, error bars) as SPEC §8 and the captions say.
+    // (stem, path, values, series, n, error bars) as the thesis' §4.2–4.3, docs/RESULTS.md and the captions say.
     let cases: [FigureCase; 5] = [
         (
             "fig4-2",

@@ -12,7 +12,7 @@
 //! | angle wrapping to `(−π, π]` | [`wrap_angle`] |
 //! | range–bearing measurement `z = h(x_r, f)` and `∂h/∂x_r`, `∂h/∂f` | [`sensor::observe`], [`sensor::observe_jacobians`] |
 //! | inverse measurement `f = g(x_r, z)` and `∂g/∂x_r`, `∂g/∂z` | [`sensor::inverse_observe`], [`sensor::inverse_observe_jacobians`] |
-//! | feature relative to the sensor `ρ = Rᵀ(θ)(f − t)` (the density `p_h(f)` of SPEC §7 lives in this frame) | [`sensor::relative_position`], [`sensor::relative_position_jacobians`] |
+//! | feature relative to the sensor `ρ = Rᵀ(θ)(f − t)` (the density `p_h(f)` of docs/MODEL.md lives in this frame) | [`sensor::relative_position`], [`sensor::relative_position_jacobians`] |
 //! | sonar footprint `s_t`: a sector of range `R` and half-angle `α` | [`sensor::Sector`] |
 //! | the area sensed during one measurement: the union of `k` sweeps' sectors along a step [3.3.1] | [`footprint::Footprint`] |
 //! | "does the swept area meet the 95 % ellipse" [3.3.2] | [`sensor::Sector::ellipse_meets`], [`footprint::Footprint::ellipse_meets`] |

@@ -66,7 +66,7 @@ impl Pose2 {
         Self::new(0.0, 0.0, 0.0)
     }
 
-    /// The relative displacement of one robot step [SPEC §3]: turn by `phi`,
+    /// The relative displacement of one robot step [docs/MODEL.md]: turn by `phi`,
     /// then advance `delta` along the new heading, i.e.
     /// `u = (δ·cos φ, δ·sin φ, φ)`.
     #[inline]

@@ -606,7 +606,7 @@ fn distance_to_sector(x: f64, y: f64, range: f64, sh: f64, ch: f64) -> f64 {
 /// The linearised Gaussian of a feature's position relative to the sensor,
 /// `ρ ~ N(Rᵀ(θ)(f̄ − t̄), J·Σ·Jᵀ)` with `J = [∂ρ/∂x_r  ∂ρ/∂f]`, from the
 /// joint marginal of robot and feature: `mean = (x, y, θ, f_x, f_y)` and its
-/// 5×5 covariance `cov` (SPEC §7: the density `p_h(f)` relative to the
+/// 5×5 covariance `cov` (docs/MODEL.md: the density `p_h(f)` relative to the
 /// sensor, robot uncertainty included).
 pub fn relative_gaussian(mean: &nalgebra::SVector<f64, 5>, cov: &nalgebra::SMatrix<f64, 5, 5>) -> Gaussian2 {
     // With u = f − p: δρ = Rᵀ·δu + b·δθ, b = ∂ρ/∂θ = (ρ_y, −ρ_x). So

@@ -154,7 +154,7 @@ fn wrap_every_exact_multiple_of_pi() {
 
 #[test]
 fn turn_then_advance_is_the_spec_displacement() {
-    // SPEC §3: u = (δ cos φ, δ sin φ, φ); from the origin heading north, turning
+    // docs/MODEL.md: u = (δ cos φ, δ sin φ, φ); from the origin heading north, turning
     // left 90° and advancing 2 m ends at (−2, 0) heading west.
     let start = Pose2::new(0.0, 0.0, PI / 2.0);
     let end = start.compose(&Pose2::turn_then_advance(PI / 2.0, 2.0));

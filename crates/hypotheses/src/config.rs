@@ -9,7 +9,7 @@ use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
 
-/// How hypotheses are ranked [SPEC §1, §6].
+/// How hypotheses are ranked [docs/MODEL.md].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Scorer {
@@ -84,7 +84,7 @@ impl FromStr for Scorer {
     }
 }
 
-/// Which features `N_f` counts [SPEC §6 step 3, a choice].
+/// Which features `N_f` counts [docs/MODEL.md, a choice].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MatchCount {

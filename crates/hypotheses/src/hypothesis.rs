@@ -55,7 +55,7 @@ pub struct StepAssociations {
     parent: Option<Arc<StepAssociations>>,
 }
 
-/// The terms of a score, kept apart [SPEC §1, §6]: `Σ D`, `Σ N_f`, `Σ C_neg`.
+/// The terms of a score, kept apart [docs/MODEL.md]: `Σ D`, `Σ N_f`, `Σ C_neg`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct ScoreTerms {
     /// `Σ D_h,t`, with `D = ½·νᵀS⁻¹ν` of the jointly matched measurements.

@@ -4,7 +4,7 @@
 //! features, and the robot's start is uncertain by more than a row. So the
 //! robot keeps a tree of association histories; each leaf, a [`Hypothesis`],
 //! carries a full EKF-SLAM estimate (`naps-ekf`) under its history. Every step
-//! [`HypothesisTree::step`] runs the thesis' pipeline [4.1.2, SPEC §6], one
+//! [`HypothesisTree::step`] runs the thesis' pipeline [4.1.2, docs/MODEL.md], one
 //! component per role (after Stone Soup):
 //!
 //! | role | what it does | here |

@@ -1,5 +1,5 @@
 //! The reference `P_f`: the Gaussian mass of the sensor sector by quadrature
-//! to an absolute tolerance [SPEC §7 "exact"; thesis (3.14)].
+//! to an absolute tolerance [docs/MODEL.md "exact"; thesis (3.14)].
 //!
 //! In polar coordinates about the sensor, `x = r·u(b)`, `u(b) = (cos b, sin b)`:
 //!

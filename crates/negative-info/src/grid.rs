@@ -1,4 +1,4 @@
-//! The grid-based heuristic [thesis §3.3.3, (3.16)–(3.18); SPEC §7 "grid"].
+//! The grid-based heuristic [thesis §3.3.3, (3.16)–(3.18); docs/MODEL.md "grid"].
 //!
 //! Each hypothesis keeps a regular grid of scan counts `s_c`: every scan adds
 //! one to each cell whose *centre* lies in the footprint ([`ScanGrid::record_scan`]).

@@ -59,7 +59,7 @@
 //!
 //! ## The math, equation by equation
 //!
-//! | SPEC §7 / thesis | equation | function |
+//! | docs/MODEL.md / thesis | equation | function |
 //! |---|---|---|
 //! | (3.11)–(3.12) independence of misses | `p(z_neg∣h) = Π_f (1 − p(z_pos,f∣h))`; `C_neg = Σ_f ln(·)` | summed by the hypothesis crate over [`ln_miss`] |
 //! | (3.13)–(3.14) one feature's miss | `ln(1 − v̂_f·P_f)`, floored | [`ln_miss`] |
@@ -72,7 +72,7 @@
 //! | (3.17) with the current scan, grid untouched | `Σ_{c∈ellipse} w_cf·(s_c + 1[c ∈ s_t])` | [`grid::ScanGrid::weighted_scan_count_with_scan`] |
 //! | (3.16) not confirmed | `Σ_{k<n_d} C(ŝ,k) v^k (1−v)^{ŝ−k} = I_{1−v}(ŝ−n_d+1, n_d)` | [`grid::not_confirmed_probability`] |
 //! | (3.18) grid visibility | `v̂_f = (d_f + n₀·v_ap)/(ŝ_f + n₀)` (`n₀ = 0`: the literal `d_f/ŝ_f`) | [`grid::grid_visibility`] |
-//! | SPEC §7 grid NI of a feature | `ln P(not confirmed)` if `d_f < n_d`, else 0 | [`grid::grid_feature_term`] |
+//! | grid NI of a feature | `ln P(not confirmed)` if `d_f < n_d`, else 0 | [`grid::grid_feature_term`] |
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
 pub mod exact;

@@ -1,4 +1,4 @@
-//! The Monte Carlo heuristic for `P_f` [thesis §3.3.2; SPEC §7 "monte_carlo"].
+//! The Monte Carlo heuristic for `P_f` [thesis §3.3.2; docs/MODEL.md "monte_carlo"].
 //!
 //! 1. **Gate.** If the `ellipse_probability` ellipse of the feature's
 //!    Gaussian, `{x : (x−μ)ᵀΣ⁻¹(x−μ) ≤ k}` with `k = χ²₂(ellipse_probability)`

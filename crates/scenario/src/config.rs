@@ -12,28 +12,28 @@ use std::path::Path;
 use std::sync::LazyLock;
 use toml::{Table, Value};
 
-/// The embedded baseline (Table 4.1 of the thesis plus the SPEC's choices).
+/// The embedded baseline (Table 4.1 of the thesis plus the choices of docs/MODEL.md).
 pub const BASELINE_TOML: &str = include_str!("../../../fixtures/baseline.toml");
 
-/// The whole configuration of a mission (SPEC §2–8).
+/// The whole configuration of a mission (docs/MODEL.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
-    /// The feature field and its a-priori map (SPEC §2).
+    /// The feature field and its a-priori map (docs/MODEL.md).
     pub world: WorldConfig,
-    /// The vehicle: motion limits, odometry noise, initial uncertainty (SPEC §3).
+    /// The vehicle: motion limits, odometry noise, initial uncertainty (docs/MODEL.md).
     pub robot: RobotConfig,
-    /// The forward-looking sonar (SPEC §4).
+    /// The forward-looking sonar (docs/MODEL.md).
     pub sensor: SensorConfig,
-    /// The multi-hypothesis EKF and its pruning (SPEC §5–6).
+    /// The multi-hypothesis EKF and its pruning (docs/MODEL.md).
     pub estimator: EstimatorConfig,
-    /// How the negative-information term is computed (SPEC §7).
+    /// How the negative-information term is computed (docs/MODEL.md).
     pub negative_info: NegativeInfoConfig,
-    /// The plan and the end of a mission (SPEC §3).
+    /// The plan and the end of a mission (docs/MODEL.md).
     pub mission: MissionConfig,
 }
 
-/// The feature field (SPEC §2).
+/// The feature field (docs/MODEL.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldConfig {
@@ -61,7 +61,7 @@ pub struct WorldConfig {
     pub target: Option<usize>,
 }
 
-/// The vehicle (SPEC §3).
+/// The vehicle (docs/MODEL.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotConfig {
@@ -83,7 +83,7 @@ pub struct RobotConfig {
     pub initial_sigma_scale: f64,
 }
 
-/// The forward-looking sonar (SPEC §4).
+/// The forward-looking sonar (docs/MODEL.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorConfig {
@@ -101,7 +101,7 @@ pub struct SensorConfig {
     pub sweeps: usize,
 }
 
-/// The multi-hypothesis EKF (SPEC §5–6).
+/// The multi-hypothesis EKF (docs/MODEL.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EstimatorConfig {
@@ -126,7 +126,7 @@ pub struct EstimatorConfig {
     pub max_assignments: usize,
 }
 
-/// How `P_f` and the negative-information term are computed (SPEC §7).
+/// How `P_f` and the negative-information term are computed (docs/MODEL.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NegativeInfoConfig {
@@ -156,7 +156,7 @@ pub struct NegativeInfoConfig {
     pub evaluate_on: NiState,
 }
 
-/// The mission plan and its end (SPEC §3).
+/// The mission plan and its end (docs/MODEL.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MissionConfig {
@@ -178,7 +178,7 @@ pub struct MissionConfig {
     pub success_radius: f64,
 }
 
-/// The method that computes `P_f` (SPEC §7).
+/// The method that computes `P_f` (docs/MODEL.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum NiMethod {
@@ -412,7 +412,7 @@ pub struct ConfigKey {
     /// The value.
     pub value: Value,
     /// The documentation comment: unit, source (`Table 4.1`, or
-    /// `[choice] SPEC §x: reason`), and the allowed values of a choice.
+    /// `[choice] docs/MODEL.md: reason`), and the allowed values of a choice.
     pub comment: &'static str,
 }
 
@@ -425,12 +425,12 @@ impl ConfigKey {
 
 /// The tables of a configuration, in canonical order, with their headings.
 pub const TABLES: [(&str, &str); 6] = [
-    ("world", "The feature field and its a-priori map (SPEC §2, thesis §4.1.1)."),
-    ("robot", "The vehicle (SPEC §3)."),
-    ("sensor", "The forward-looking sonar (SPEC §4)."),
-    ("estimator", "The multi-hypothesis EKF and its pruning (SPEC §5–6, thesis §4.1.2)."),
-    ("negative_info", "The negative-information term C_neg (SPEC §7, thesis §3.2–3.3)."),
-    ("mission", "The plan and the end of a mission (SPEC §3, thesis §4.1.1)."),
+    ("world", "The feature field and its a-priori map (docs/MODEL.md, thesis §4.1.1)."),
+    ("robot", "The vehicle (docs/MODEL.md)."),
+    ("sensor", "The forward-looking sonar (docs/MODEL.md)."),
+    ("estimator", "The multi-hypothesis EKF and its pruning (docs/MODEL.md, thesis §4.1.2)."),
+    ("negative_info", "The negative-information term C_neg (docs/MODEL.md, thesis §3.2–3.3)."),
+    ("mission", "The plan and the end of a mission (docs/MODEL.md, thesis §4.1.1)."),
 ];
 
 /// A key that may be absent (TOML has no null): its table, name, comment,
@@ -460,7 +460,7 @@ pub const OPTIONAL_KEYS: [OptionalKey; 1] = [OptionalKey {
     table: "world",
     key: "target",
     comment: "index k = i·cols + j (row i, column j) of a fixed target feature, 0 <= k < rows·cols; \
-              absent (the baseline): drawn uniformly per mission [SPEC §2; extension: a fixed target for diagnosis]",
+              absent (the baseline): drawn uniformly per mission [docs/MODEL.md; extension: a fixed target for diagnosis]",
     example: "5",
 }];
 
@@ -474,7 +474,7 @@ pub(crate) fn optional_key(path: &[String]) -> Option<&'static OptionalKey> {
 
 impl Config {
     /// The baseline: `fixtures/baseline.toml`, embedded at compile time
-    /// (Table 4.1 of the thesis and the SPEC's choices).
+    /// (Table 4.1 of the thesis and the choices of docs/MODEL.md).
     pub fn baseline() -> Config {
         static BASELINE: LazyLock<Config> =
             LazyLock::new(|| toml::from_str::<Config>(BASELINE_TOML).unwrap_or_else(|_| Config::table_4_1()));

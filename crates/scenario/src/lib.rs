@@ -2,7 +2,7 @@
 //!
 //! A NAPS experiment is a large number of missions, each a Bernoulli trial:
 //! did the AUV end up within `d_s` of the right mine? To compare scorers
-//! fairly (POS against NAPS on *the same* worlds, SPEC §8) and to re-run any
+//! fairly (POS against NAPS on *the same* worlds, the thesis' §4.2–4.3, docs/RESULTS.md) and to re-run any
 //! single mission years later, a mission must be a pure function of two
 //! things: a [`Config`] — every number of the model, with nothing hidden in
 //! code — and a [`MissionSeed`] — the experiment's master seed and the
@@ -14,7 +14,7 @@
 //! * [`Config`] and its six tables ([`WorldConfig`], [`RobotConfig`],
 //!   [`SensorConfig`], [`EstimatorConfig`], [`NegativeInfoConfig`],
 //!   [`MissionConfig`]). The baseline ([`Config::baseline`]) is the thesis'
-//!   Table 4.1 plus the SPEC's `[choice]`s, embedded from
+//!   Table 4.1 plus the `[choice]`s of docs/MODEL.md, embedded from
 //!   `fixtures/baseline.toml`. A user file names only what it changes and is
 //!   merged over the baseline ([`Config::from_toml_str`]); unknown keys,
 //!   wrong types and broken rules are [`ConfigError`]s that name the key path

@@ -12,7 +12,7 @@
 //!   world with more features — never shifts another purpose's numbers: the
 //!   odometry noise of mission 7 is the same whether or not clutter is on;
 //! * POS and NAPS runs of the same mission see the same world, start, noise
-//!   and detections (paired comparisons, SPEC §8).
+//!   and detections (paired comparisons, the thesis' §4.2–4.3, docs/RESULTS.md).
 //!
 //! ## Stream derivation
 //!
@@ -50,21 +50,21 @@ use rand_pcg::Pcg64;
 #[repr(u64)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Purpose {
-    /// Code 1: the displacement directions of the a-priori map nodes (`D_offset`, SPEC §2).
+    /// Code 1: the displacement directions of the a-priori map nodes (`D_offset`, docs/MODEL.md).
     Map = 1,
-    /// Code 2: the true feature positions around their a-priori means (SPEC §2).
+    /// Code 2: the true feature positions around their a-priori means (docs/MODEL.md).
     Features = 2,
-    /// Code 3: the choice of the target feature (SPEC §2).
+    /// Code 3: the choice of the target feature (docs/MODEL.md).
     Target = 3,
-    /// Code 4: the true start pose around the nominal start (SPEC §3).
+    /// Code 4: the true start pose around the nominal start (docs/MODEL.md).
     Start = 4,
-    /// Code 5: the odometry noise `w ~ N(0, Q)` of every step (SPEC §3).
+    /// Code 5: the odometry noise `w ~ N(0, Q)` of every step (docs/MODEL.md).
     Odometry = 5,
-    /// Code 6: the Bernoulli detection draws with probability `v` (SPEC §2).
+    /// Code 6: the Bernoulli detection draws with probability `v` (docs/MODEL.md).
     Detection = 6,
-    /// Code 7: the range and bearing noise of every measurement (SPEC §4).
+    /// Code 7: the range and bearing noise of every measurement (docs/MODEL.md).
     MeasurementNoise = 7,
-    /// Code 8: the number and positions of clutter detections (SPEC §2).
+    /// Code 8: the number and positions of clutter detections (docs/MODEL.md).
     Clutter = 8,
     /// Code 9: any randomness of the hypothesis tree (tie-breaking, sampling).
     Branching = 9,

@@ -1,4 +1,4 @@
-//! World generation (SPEC §2–3): the a-priori map, the true field, the
+//! World generation (docs/MODEL.md): the a-priori map, the true field, the
 //! target, the start, and the planned survey.
 
 use crate::config::Config;
@@ -151,7 +151,7 @@ pub fn field_bounds(config: &Config) -> (Vec2, Vec2) {
     (Vec2::new(-margin, -margin), Vec2::new(xmax + margin, ymax + margin))
 }
 
-/// Samples the world of one mission (SPEC §2–3). The configuration is
+/// Samples the world of one mission (docs/MODEL.md). The configuration is
 /// assumed valid ([`Config::validate`]). Streams used, each from its own
 /// purpose so none shifts another:
 ///
