@@ -335,6 +335,9 @@ pub fn bhattacharyya_coefficient_pose(
 /// The quantile `χ²_dof(p)`: the value a χ² variable with `dof` degrees of
 /// freedom stays below with probability `p` (`chi2_quantile(2, 0.95) ≈ 5.991`).
 ///
+/// Accurate to a relative 2·10⁻¹³ for dof 1…10 and `p` from 10⁻¹² to
+/// `1 − 10⁻¹²` (tested against a double-double reference in `tests/chi2.rs`).
+///
 /// # Errors
 /// [`GeometryError::OutOfRange`] for `dof = 0` or `p` outside (0, 1).
 pub fn chi2_quantile(dof: usize, p: f64) -> Result<f64, GeometryError> {
@@ -351,30 +354,64 @@ pub fn chi2_quantile(dof: usize, p: f64) -> Result<f64, GeometryError> {
     }
     // statrs stops its Newton iteration once a step is below ~1e-9 (relative),
     // leaving the quantile ~1e-9 off (χ²₂(0.95) came out 5.9914645461 instead
-    // of −2 ln 0.05 = 5.9914645471). Polish it with a few Newton steps on the
-    // cdf (on the survival function in the upper half, where 1 − cdf keeps its
-    // precision), keeping a step only while it reduces the residual.
+    // of −2 ln 0.05 = 5.9914645471), and in the far lower tail its answer is
+    // off by orders of magnitude (χ²₁(1e−6) came out 9.3e−10, not 1.5708e−12).
+    // Polish it with Newton steps on the cdf (on the survival function in the
+    // upper half, where 1 − cdf keeps its precision), keeping a step only
+    // while it reduces the residual. A full step that would leave (0, ∞) or
+    // not reduce the residual is halved until it does: near 0 the cdf is
+    // concave (dof 1) and a full Newton step from the right overshoots below
+    // zero — one halving lands on `x·p/F(x)`, the geometric mean of `F(x)` and
+    // `p` for `F ∝ √x`, so the log-error halves per step until Newton's
+    // quadratic convergence takes over. Only when no halving (down to a step
+    // that no longer changes `x`) reduces the residual is `x` final.
     let upper = p > 0.5;
     let target = if upper { 1.0 - p } else { p };
     let residual = |x: f64| if upper { dist.sf(x) - target } else { dist.cdf(x) - target };
     let mut x = dist.inverse_cdf(p);
+    if x == 0.0 {
+        // The quantile underflows (dof 1 below p ≈ 1e−154): 0 is its nearest double.
+        return Ok(0.0);
+    }
+    if !(x > 0.0 && x.is_finite()) {
+        return Err(GeometryError::NonFinite { what: "χ² quantile (before refinement)", value: x });
+    }
     let mut res = residual(x);
-    for _ in 0..8 {
+    for _ in 0..CHI2_MAX_NEWTON_STEPS {
         let density = dist.pdf(x);
         if !(density > 0.0 && density.is_finite() && res != 0.0) {
             break;
         }
-        // d sf/dx = −pdf, d cdf/dx = +pdf.
-        let next = if upper { x + res / density } else { x - res / density };
-        if !(next > 0.0 && next.is_finite()) {
+        // d sf/dx = −pdf, d cdf/dx = +pdf: the full Newton step is x − step.
+        let mut step = if upper { -res / density } else { res / density };
+        let mut improved = false;
+        for _ in 0..CHI2_MAX_HALVINGS {
+            let next = x - step;
+            if next == x {
+                break;
+            }
+            if next > 0.0 && next.is_finite() {
+                let next_res = residual(next);
+                if next_res.abs() < res.abs() {
+                    x = next;
+                    res = next_res;
+                    improved = true;
+                    break;
+                }
+            }
+            step *= 0.5;
+        }
+        if !improved {
             break;
         }
-        let next_res = residual(next);
-        if next_res.is_nan() || next_res.abs() >= res.abs() {
-            break;
-        }
-        x = next;
-        res = next_res;
     }
     Ok(x)
 }
+
+/// Newton steps of [`chi2_quantile`]'s refinement at most (from statrs' worst
+/// start seen, see `tests/chi2.rs`, it needs far fewer).
+const CHI2_MAX_NEWTON_STEPS: usize = 64;
+
+/// Halvings of one Newton step at most: `2⁻⁶⁴` of a step is far below one
+/// ulp of `x` for any step the refinement takes.
+const CHI2_MAX_HALVINGS: usize = 64;
