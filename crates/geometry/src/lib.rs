@@ -30,6 +30,13 @@
 //! positive definite, a sector with a non-positive range) returns a
 //! [`GeometryError`] carrying the offending values; nothing here panics on
 //! bad numbers.
+//!
+//! ## Features
+//!
+//! * `serde` (off by default): `Serialize`/`Deserialize` for [`Pose2`],
+//!   [`RangeBearing`] and [`Sector`] (a sector is read back through
+//!   [`Sector::new`], so it is validated). Without it the crate depends on
+//!   nalgebra, statrs and thiserror only.
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
 pub mod gaussian;

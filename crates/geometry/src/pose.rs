@@ -16,7 +16,6 @@
 //! ```
 
 use crate::{Mat3, Vec2, Vec3};
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// Wraps an angle to `(−π, π]`.
@@ -43,7 +42,8 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 /// A pose in the plane: position `(x, y)` in metres, heading `theta` in radians
 /// (counter-clockwise from +x, East).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Pose2 {
     /// East, metres.
     pub x: f64,

@@ -25,12 +25,12 @@
 
 use crate::gaussian::Gaussian2;
 use crate::{GeometryError, Mat2, Mat2x3, Pose2, Vec2, wrap_angle};
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// A range–bearing measurement: `range` in metres, `bearing` in radians in
 /// the robot frame, wrapped to `(−π, π]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RangeBearing {
     /// Range, metres.
     pub range: f64,
@@ -128,12 +128,43 @@ pub fn relative_position_jacobians(pose: &Pose2, feature: &Vec2) -> (Mat2x3, Mat
 
 /// The sonar footprint: a circular sector of radius `range` and half-angle
 /// `half_angle`, apex at the sensor, centred on its heading.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+///
+/// With the `serde` feature it is written as `{ range, half_angle }` and read
+/// back through [`Sector::new`], so a deserialised sector is always valid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(try_from = "SectorSpec", into = "SectorSpec")
+)]
 pub struct Sector {
     range: f64,
     half_angle: f64,
     cos_half: f64,
     sin_half: f64,
+}
+
+/// The serialised form of a [`Sector`]: what [`Sector::new`] takes.
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SectorSpec {
+    range: f64,
+    half_angle: f64,
+}
+
+#[cfg(feature = "serde")]
+impl From<Sector> for SectorSpec {
+    fn from(s: Sector) -> Self {
+        SectorSpec { range: s.range, half_angle: s.half_angle }
+    }
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<SectorSpec> for Sector {
+    type Error = GeometryError;
+    fn try_from(s: SectorSpec) -> Result<Self, GeometryError> {
+        Sector::new(s.range, s.half_angle)
+    }
 }
 
 impl Sector {
