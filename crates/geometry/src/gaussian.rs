@@ -1,5 +1,5 @@
 //! Gaussian helpers: 2-D Gaussians and their ellipses, the Bhattacharyya
-//! coefficient, χ² quantiles.
+//! distance and coefficient, χ² quantiles.
 //!
 //! ## Bhattacharyya coefficient [4.1.2]
 //!
@@ -9,9 +9,11 @@
 //! D_B = ⅛·Δᵀ Σ⁻¹ Δ + ½·ln( det Σ / √(det Σ₁ · det Σ₂) )        BC = exp(−D_B) ∈ (0, 1]
 //! ```
 //!
-//! [`bhattacharyya_coefficient`] computes it for any fixed dimension;
+//! [`bhattacharyya_distance`] computes `D_B` and [`bhattacharyya_coefficient`]
+//! `BC` for any fixed dimension; [`bhattacharyya_distance_pose`] and
 //! [`bhattacharyya_coefficient_pose`] for robot poses, where the heading
-//! component of `Δ` is wrapped to `(−π, π]`. The log-determinants come from
+//! component of `Δ` is wrapped to `(−π, π]`. `BC` underflows to 0 beyond
+//! `D_B ≈ 745` (`exp(−745) ≈ 5·10⁻³²⁴`); the distance stays exact there. The log-determinants come from
 //! Cholesky factors, so nearly singular covariances lose no precision.
 //!
 //! ## Ellipses
@@ -272,19 +274,39 @@ fn logdet_and_cholesky<const D: usize>(
 }
 
 /// The Bhattacharyya coefficient of `N(μ₁, Σ₁)` and `N(μ₂, Σ₂)` given their
-/// mean difference `Δ = μ₁ − μ₂` (see the module docs).
+/// mean difference `Δ = μ₁ − μ₂` (see the module docs): `exp(−D_B)` of
+/// [`bhattacharyya_distance`]. It underflows to 0 beyond `D_B ≈ 745`; compare
+/// distances where that matters.
 ///
 /// # Errors
 /// [`GeometryError::NotPositiveDefinite`] when `Σ₁`, `Σ₂` or their average
-/// is not positive definite.
+/// is not positive definite; [`GeometryError::NonFinite`] for a non-finite `Δ`.
 pub fn bhattacharyya_coefficient<const D: usize>(
+    diff: &SVector<f64, D>,
+    cov1: &SMatrix<f64, D, D>,
+    cov2: &SMatrix<f64, D, D>,
+) -> Result<f64, GeometryError> {
+    Ok((-bhattacharyya_distance(diff, cov1, cov2)?).exp())
+}
+
+/// The Bhattacharyya distance
+/// `D_B = ⅛·ΔᵀΣ⁻¹Δ + ½·ln(det Σ / √(det Σ₁ · det Σ₂))`, `Σ = (Σ₁ + Σ₂)/2`,
+/// of `N(μ₁, Σ₁)` and `N(μ₂, Σ₂)` given `Δ = μ₁ − μ₂` (see the module docs).
+/// It is ≥ 0 (a rounding error below 0 is returned as 0) and finite wherever
+/// the covariances are positive definite, also where the coefficient
+/// `exp(−D_B)` underflows.
+///
+/// # Errors
+/// [`GeometryError::NotPositiveDefinite`] when `Σ₁`, `Σ₂` or their average
+/// is not positive definite; [`GeometryError::NonFinite`] for a non-finite `Δ`.
+pub fn bhattacharyya_distance<const D: usize>(
     diff: &SVector<f64, D>,
     cov1: &SMatrix<f64, D, D>,
     cov2: &SMatrix<f64, D, D>,
 ) -> Result<f64, GeometryError> {
     let ld1 = log_det_spd(cov1, "first covariance of the Bhattacharyya coefficient")?;
     let ld2 = log_det_spd(cov2, "second covariance of the Bhattacharyya coefficient")?;
-    bhattacharyya_with_log_dets(diff, cov1, ld1, cov2, ld2)
+    bhattacharyya_distance_with_log_dets(diff, cov1, ld1, cov2, ld2)
 }
 
 /// `ln det Σ` of a symmetric positive-definite matrix by Cholesky, the
@@ -301,7 +323,8 @@ pub fn log_det_spd<const D: usize>(m: &SMatrix<f64, D, D>, what: &'static str) -
 /// computed by [`log_det_spd`]; the result is bit-identical.
 ///
 /// # Errors
-/// [`GeometryError::NotPositiveDefinite`] when the average is not positive definite.
+/// [`GeometryError::NotPositiveDefinite`] when the average is not positive
+/// definite; [`GeometryError::NonFinite`] for a non-finite `Δ`.
 pub fn bhattacharyya_with_log_dets<const D: usize>(
     diff: &SVector<f64, D>,
     cov1: &SMatrix<f64, D, D>,
@@ -309,13 +332,35 @@ pub fn bhattacharyya_with_log_dets<const D: usize>(
     cov2: &SMatrix<f64, D, D>,
     ld2: f64,
 ) -> Result<f64, GeometryError> {
+    Ok((-bhattacharyya_distance_with_log_dets(diff, cov1, ld1, cov2, ld2)?).exp())
+}
+
+/// [`bhattacharyya_distance`] with `ln det Σ₁` and `ln det Σ₂` already
+/// computed by [`log_det_spd`]; the result is bit-identical.
+///
+/// # Errors
+/// [`GeometryError::NotPositiveDefinite`] when the average is not positive
+/// definite; [`GeometryError::NonFinite`] for a non-finite `Δ`.
+pub fn bhattacharyya_distance_with_log_dets<const D: usize>(
+    diff: &SVector<f64, D>,
+    cov1: &SMatrix<f64, D, D>,
+    ld1: f64,
+    cov2: &SMatrix<f64, D, D>,
+    ld2: f64,
+) -> Result<f64, GeometryError> {
+    if let Some(&value) = diff.iter().find(|v| !v.is_finite()) {
+        return Err(GeometryError::NonFinite { what: "mean difference of the Bhattacharyya distance", value });
+    }
     let avg = (cov1 + cov2) * 0.5;
     let (ld, chol) = logdet_and_cholesky(&avg, "average covariance of the Bhattacharyya coefficient")?;
     // ΔᵀΣ̄⁻¹Δ = |L⁻¹Δ|² with Σ̄ = L·Lᵀ.
     let mut w = *diff;
     chol.l_dirty().solve_lower_triangular_mut(&mut w);
     let db = 0.125 * w.norm_squared() + 0.5 * (ld - 0.5 * (ld1 + ld2));
-    Ok((-db).exp().min(1.0))
+    // D_B ≥ 0 (det Σ̄ ≥ √(det Σ₁·det Σ₂) by concavity of ln det); rounding can
+    // take the determinant term a few ulps below 0. `exp(−0) = 1`, so the
+    // coefficient is the former `exp(−D_B).min(1)` bit for bit.
+    Ok(db.max(0.0))
 }
 
 /// The Bhattacharyya coefficient of two robot-pose Gaussians `(x, y, θ)`,
@@ -330,6 +375,20 @@ pub fn bhattacharyya_coefficient_pose(
     cov2: &crate::Mat3,
 ) -> Result<f64, GeometryError> {
     bhattacharyya_coefficient(&pose_difference(mean1, mean2), cov1, cov2)
+}
+
+/// The Bhattacharyya distance of two robot-pose Gaussians `(x, y, θ)`, with
+/// the heading difference wrapped to `(−π, π]`.
+///
+/// # Errors
+/// As [`bhattacharyya_distance`].
+pub fn bhattacharyya_distance_pose(
+    mean1: &Pose2,
+    cov1: &crate::Mat3,
+    mean2: &Pose2,
+    cov2: &crate::Mat3,
+) -> Result<f64, GeometryError> {
+    bhattacharyya_distance(&pose_difference(mean1, mean2), cov1, cov2)
 }
 
 /// The quantile `χ²_dof(p)`: the value a χ² variable with `dof` degrees of

@@ -16,7 +16,7 @@
 //! | sonar footprint `s_t`: a sector of range `R` and half-angle `α` | [`sensor::Sector`] |
 //! | "does the swept area meet the 95 % ellipse" [3.3.2] | [`sensor::Sector::ellipse_meets`] |
 //! | 95 % ellipse of a 2-D Gaussian, Mahalanobis distance | [`gaussian::Gaussian2`] |
-//! | Bhattacharyya coefficient of two pose Gaussians (angle-aware) [4.1.2] | [`gaussian::bhattacharyya_coefficient_pose`] |
+//! | Bhattacharyya distance `D_B` and coefficient `exp(−D_B)` of two pose Gaussians (angle-aware) [4.1.2] | [`gaussian::bhattacharyya_distance_pose`], [`gaussian::bhattacharyya_coefficient_pose`] |
 //! | χ² quantiles for the gates | [`gaussian::chi2_quantile`] |
 //!
 //! ## Design
@@ -43,7 +43,10 @@ pub mod gaussian;
 mod pose;
 pub mod sensor;
 
-pub use gaussian::{Ellipse, Gaussian2, bhattacharyya_coefficient, bhattacharyya_coefficient_pose, chi2_quantile};
+pub use gaussian::{
+    Ellipse, Gaussian2, bhattacharyya_coefficient, bhattacharyya_coefficient_pose, bhattacharyya_distance,
+    bhattacharyya_distance_pose, chi2_quantile,
+};
 pub use pose::{Pose2, pose_difference, wrap_angle};
 pub use sensor::{RangeBearing, Sector};
 

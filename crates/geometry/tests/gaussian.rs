@@ -1,10 +1,10 @@
 //! χ² quantiles, 2-D Gaussians (Mahalanobis, ellipse, Cholesky) and the
-//! Bhattacharyya coefficient.
+//! Bhattacharyya distance and coefficient.
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector1, Vector3};
 use naps_geometry::{
     Gaussian2, GeometryError, Mat2, Mat3, Pose2, Vec2, bhattacharyya_coefficient, bhattacharyya_coefficient_pose,
-    chi2_quantile,
+    bhattacharyya_distance, bhattacharyya_distance_pose, chi2_quantile,
 };
 use proptest::prelude::*;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
@@ -340,4 +340,95 @@ fn kahan_difference_of_products_is_exact_where_naive_cancels() {
     let naive = a * a - (1.0 + 2f64.powi(-26));
     assert_eq!(diff_of_products(a, a, 1.0 + 2f64.powi(-26), 1.0), 2f64.powi(-54));
     assert_ne!(naive, 2f64.powi(-54));
+}
+
+// ------------------------------------------------------ Bhattacharyya distance
+
+/// The 1-D closed form `D_B = Δ²/(4(σ₁²+σ₂²)) + ½·ln((σ₁²+σ₂²)/(2σ₁σ₂))`.
+fn db_1d(dmu: f64, s1: f64, s2: f64) -> f64 {
+    let v = s1 * s1 + s2 * s2;
+    dmu * dmu / (4.0 * v) + 0.5 * (v / (2.0 * s1 * s2)).ln()
+}
+
+proptest! {
+    #[test]
+    fn bhattacharyya_distance_of_equal_covariances_is_an_eighth_of_the_mahalanobis(
+        d in prop::collection::vec(-30.0..30.0f64, 3),
+        c in spd3(),
+    ) {
+        let diff = Vector3::new(d[0], d[1], d[2]);
+        let db = bhattacharyya_distance(&diff, &c, &c).unwrap();
+        // (Σ + Σ)/2 = Σ exactly, so the determinant term is exactly 0 and
+        // D_B = ⅛·ΔᵀΣ⁻¹Δ; here Σ⁻¹ by LU instead of Cholesky. Both solves are
+        // backward stable and cond(Σ) ≤ ~61 for spd3 (λ ∈ [0.05, 3.05]):
+        // relative error ≲ 61·10·ε ≈ 1.4e-13, so 1e-12.
+        let inv = c.try_inverse().unwrap();
+        let exact = 0.125 * diff.dot(&(inv * diff));
+        prop_assert!((db - exact).abs() <= 1e-12 * exact, "{db} vs {exact}");
+    }
+
+    #[test]
+    fn bhattacharyya_distance_matches_the_1d_closed_form(
+        dmu in -50.0..50.0f64,
+        s1 in 0.01..5.0f64,
+        s2 in 0.01..5.0f64,
+    ) {
+        let db = bhattacharyya_distance(
+            &Vector1::new(dmu),
+            &SMatrix::<f64, 1, 1>::new(s1 * s1),
+            &SMatrix::<f64, 1, 1>::new(s2 * s2),
+        )
+        .unwrap();
+        let exact = db_1d(dmu, s1, s2);
+        // The determinant term is a difference of logs of magnitude ≤ |ln 1e-4|
+        // ≈ 9.2: absolute rounding ≤ ~4·9.2·ε ≈ 1e-14; the Mahalanobis term is
+        // a few roundings relative.
+        prop_assert!((db - exact).abs() <= 1e-13 + 1e-12 * exact, "{db} vs {exact}");
+        prop_assert!(db >= 0.0);
+    }
+
+    #[test]
+    fn bhattacharyya_coefficient_is_exp_of_minus_the_distance(
+        d in prop::collection::vec(-1e3..1e3f64, 3),
+        c1 in spd3(),
+        c2 in spd3(),
+    ) {
+        // Far apart (|Δ| up to 1e3 against σ ≤ ~1.7) the coefficient
+        // underflows to 0 while the distance stays finite; both are the same
+        // computation, so they agree bit for bit.
+        let diff = Vector3::new(d[0], d[1], d[2]);
+        let db = bhattacharyya_distance(&diff, &c1, &c2).unwrap();
+        let bc = bhattacharyya_coefficient(&diff, &c1, &c2).unwrap();
+        prop_assert!(db.is_finite() && db >= 0.0, "{db}");
+        prop_assert_eq!(bc, (-db).exp());
+        let (a, b) = (Pose2::new(d[0], d[1], 0.5), Pose2::new(0.0, 0.0, -0.25));
+        let db_pose = bhattacharyya_distance_pose(&a, &c1, &b, &c2).unwrap();
+        prop_assert_eq!(bhattacharyya_coefficient_pose(&a, &c1, &b, &c2).unwrap(), (-db_pose).exp());
+    }
+}
+
+#[test]
+fn bhattacharyya_distance_beyond_the_coefficients_underflow() {
+    // σ₁ = σ₂ = 0.01, Δ = 10: D_B = 100/(4·2e-4) = 125 000, far past 745.
+    let (c, diff) = (SMatrix::<f64, 1, 1>::new(1e-4), Vector1::new(10.0));
+    let db = bhattacharyya_distance(&diff, &c, &c).unwrap();
+    assert!((db - 125_000.0).abs() <= 1e-12 * 125_000.0, "{db}");
+    assert_eq!(bhattacharyya_coefficient(&diff, &c, &c).unwrap(), 0.0);
+    // Near the threshold the coefficient is subnormal, then 0; the distance grows on.
+    let at = |dmu: f64| bhattacharyya_distance(&Vector1::new(dmu), &c, &c).unwrap();
+    assert!(at(0.77) > 740.0 && at(0.78) > at(0.77));
+}
+
+#[test]
+fn bhattacharyya_distance_pose_wraps_the_heading_and_rejects_nan() {
+    let cov = Mat3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0025));
+    let a = Pose2::new(0.0, 0.0, PI - 0.01);
+    let b = Pose2::new(0.0, 0.0, -PI + 0.01);
+    // ⅛·0.02²/0.0025 = 0.02; the wrapped difference carries ≤ ulp(2π) ≈ 8.9e-16
+    // absolute, 4.4e-14 relative, doubled by the square: |δD_B| ≤ 1.8e-15.
+    let db = bhattacharyya_distance_pose(&a, &cov, &b, &cov).unwrap();
+    assert!((db - 0.02).abs() < 2e-15, "{db}");
+    let nan = Vector3::new(f64::NAN, 0.0, 0.0);
+    assert!(matches!(bhattacharyya_distance(&nan, &cov, &cov), Err(GeometryError::NonFinite { .. })));
+    assert!(matches!(bhattacharyya_coefficient(&nan, &cov, &cov), Err(GeometryError::NonFinite { .. })));
 }
