@@ -33,6 +33,11 @@ pub mod svg;
 pub mod sweep;
 pub mod tree_config;
 
+/// The README's example, compiled and run as a doctest.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 /// What can go wrong while running experiments.
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {

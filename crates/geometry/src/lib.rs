@@ -43,6 +43,16 @@ pub mod gaussian;
 mod pose;
 pub mod sensor;
 
+/// nalgebra, whose fixed-size types this crate's API takes and returns
+/// (`naps_geometry::nalgebra::SMatrix`, …), so that a user needs no version
+/// of their own.
+pub use nalgebra;
+
+/// The README's example, compiled and run as a doctest.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 pub use gaussian::{
     Ellipse, Gaussian2, bhattacharyya_coefficient, bhattacharyya_coefficient_pose, bhattacharyya_distance,
     bhattacharyya_distance_pose, chi2_quantile,

@@ -50,6 +50,11 @@ pub use config::{GridSettings, MatchCount, NiMethod, NiSettings, NiState, Scorer
 pub use hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms, StepAssociations};
 pub use tree::{Diagnostics, HypothesisTree, Scan, StepReport};
 
+/// The README's example, compiled and run as a doctest.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 /// What can go wrong in the tree; every variant carries the values that caused it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TreeError {

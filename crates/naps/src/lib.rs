@@ -9,3 +9,8 @@ pub use naps_geometry as geometry;
 pub use naps_hypotheses as hypotheses;
 pub use naps_negative_info as negative_info;
 pub use naps_scenario as scenario;
+
+/// The README's example, compiled and run as a doctest.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -85,6 +85,11 @@ pub use grid::{ScanGrid, grid_feature_term, grid_visibility, ln_not_confirmed_pr
 pub use monte_carlo::MonteCarlo;
 pub use visibility::{VisibilityFilter, ln_miss};
 
+/// The README's example, compiled and run as a doctest.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 use naps_geometry::{Gaussian2, GeometryError, Sector};
 
 /// What can go wrong in this crate; every variant carries the values that caused it.
