@@ -3,12 +3,13 @@
 //! gate, the score and the update.
 
 use crate::error::check_finite;
-use crate::{EkfError, Pairing, PredictedMeasurement, SlamState, feature_offset, small};
+use crate::{EkfError, Pairing, PredictedMeasurement, SlamState, StateStamp, feature_offset, small};
 use nalgebra::{Matrix3x2, SMatrix};
 use naps_geometry::Mat2;
 
 /// The joint innovation of a set of pairings: everything the score, the
-/// joint-compatibility gate and the update need, computed once.
+/// joint-compatibility gate and the update need, computed once — for the
+/// state, at the revision, it was computed from ([`JointInnovation::stamp`]).
 #[derive(Debug, Clone)]
 pub struct JointInnovation {
     pub(crate) pairings: Vec<PredictedMeasurement>,
@@ -23,6 +24,8 @@ pub struct JointInnovation {
     pub(crate) mahalanobis_sq: f64,
     /// Dimension of the state this was computed against.
     pub(crate) dim: usize,
+    /// The state and revision it was computed against.
+    pub(crate) stamp: StateStamp,
 }
 
 impl JointInnovation {
@@ -85,7 +88,23 @@ impl JointInnovation {
         }
     }
 
+    /// The state (and its revision) this was computed from; only that state
+    /// (or a clone of it), unchanged since, accepts it.
+    #[inline]
+    pub fn stamp(&self) -> StateStamp {
+        self.stamp
+    }
+
+    /// Refuses a state other than the one this was computed from, or that
+    /// state after a change ([`EkfError::StaleInnovation`]).
     pub(crate) fn check_state(&self, state: &SlamState) -> Result<(), EkfError> {
+        if self.stamp != state.stamp {
+            return Err(EkfError::StaleInnovation {
+                what: "joint innovation",
+                computed_from: self.stamp,
+                state: state.stamp,
+            });
+        }
         if state.dim() != self.dim {
             return Err(EkfError::BadCovariance {
                 detail: format!("joint innovation computed for dimension {}, state has {}", self.dim, state.dim()),
@@ -97,7 +116,8 @@ impl JointInnovation {
 
 impl SlamState {
     /// The joint innovation of a set of pairings (distinct features) with
-    /// per-measurement noise `r`. An empty set gives `d² = 0`.
+    /// per-measurement noise `r` (the 2×2 covariance of `(range, bearing)`
+    /// in m², rad²). An empty set gives `d² = 0`.
     ///
     /// # Errors
     /// [`EkfError::DuplicateFeature`], [`EkfError::NoSuchFeature`],
@@ -120,7 +140,9 @@ impl SlamState {
     ///
     /// # Errors
     /// As [`SlamState::joint_innovation`]; [`EkfError::BadCovariance`] when
-    /// `predicted` and `pairings` differ in length or in their features.
+    /// `predicted` and `pairings` differ in length or in their features;
+    /// [`EkfError::StaleInnovation`] when a prediction was made from another
+    /// state, or from this one before it changed.
     pub fn joint_innovation_from(
         &self,
         predicted: Vec<PredictedMeasurement>,
@@ -133,6 +155,13 @@ impl SlamState {
             });
         }
         for (a, pm) in predicted.iter().enumerate() {
+            if pm.stamp != self.stamp {
+                return Err(EkfError::StaleInnovation {
+                    what: "predicted measurement",
+                    computed_from: pm.stamp,
+                    state: self.stamp,
+                });
+            }
             self.check_feature(pm.feature)?;
             if predicted[..a].iter().any(|q| q.feature == pm.feature) {
                 return Err(EkfError::DuplicateFeature { feature: pm.feature });
@@ -187,6 +216,15 @@ impl SlamState {
         small::forward_substitute(&l, k2, &mut whitened);
         let mahalanobis_sq = whitened.iter().map(|v| v * v).sum();
         check_finite("joint Mahalanobis distance", &[mahalanobis_sq])?;
-        Ok(JointInnovation { pairings: predicted, nu, s, l, whitened, mahalanobis_sq, dim: self.dim() })
+        Ok(JointInnovation {
+            pairings: predicted,
+            nu,
+            s,
+            l,
+            whitened,
+            mahalanobis_sq,
+            dim: self.dim(),
+            stamp: self.stamp,
+        })
     }
 }

@@ -47,6 +47,8 @@
 //! | `innovation` | [`JointInnovation`], [`SlamState::joint_innovation`] |
 //! | `posterior` | [`JointInnovation::posterior_marginal`], [`PosteriorView`] |
 //! | `update` | [`SlamState::update`], [`SlamState::augment`] |
+//! | `stamp` | [`StateStamp`]: which state, at which revision, an innovation belongs to |
+//! | `validate` | the checks of covariance inputs ([`SlamState::from_joint`], [`SlamState::new`], [`SlamState::add_prior_feature`]) and their tolerances |
 //!
 //! ## Errors, not panics
 //!
@@ -59,14 +61,28 @@ mod innovation;
 mod measurement;
 mod posterior;
 mod small;
+pub mod stamp;
 mod state;
 mod update;
+mod validate;
 
 pub use error::EkfError;
 pub use innovation::JointInnovation;
 pub use measurement::{Pairing, PredictedMeasurement};
 pub use posterior::PosteriorView;
+pub use stamp::StateStamp;
 pub use state::SlamState;
+pub use validate::{PSD_TOLERANCE, SYMMETRY_TOLERANCE};
+
+/// faer, whose `MatRef` is the joint covariance ([`SlamState::covariance`],
+/// [`SlamState::from_joint`]).
+pub use faer;
+/// nalgebra, whose fixed-size matrices are this crate's small blocks
+/// (`SVector`, `SMatrix`, `Matrix3x2` in the marginals).
+pub use nalgebra;
+/// The geometry crate, whose `Pose2`, `RangeBearing`, `Gaussian2`, `Mat2`,
+/// `Mat3` this crate's API takes.
+pub use naps_geometry;
 
 /// Offset of feature `i` in the state vector.
 #[inline]

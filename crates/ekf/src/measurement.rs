@@ -2,13 +2,14 @@
 //! and innovation covariance `S = HPHᵀ + R`, and the individual gate
 //! `νᵀS⁻¹ν` (also for a sensor mounted off the robot's origin).
 
-use crate::{EkfError, SlamState, feature_offset};
+use crate::{EkfError, SlamState, StateStamp, feature_offset};
 use nalgebra::Matrix3x2;
 use naps_geometry::sensor::{self, RangeBearing};
 use naps_geometry::{Mat2, Mat2x3, Mat3, Pose2, Vec2};
 
 /// A predicted measurement of one feature: `ẑ`, the two non-zero blocks of
-/// `H` and `S = HPHᵀ + R`.
+/// `H` and `S = HPHᵀ + R` (range in metres, bearing in radians; `S` in m²,
+/// m·rad, rad²), and the stamp of the state it was predicted from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PredictedMeasurement {
     /// The feature.
@@ -21,6 +22,10 @@ pub struct PredictedMeasurement {
     pub h_feature: Mat2,
     /// `S = HPHᵀ + R`.
     pub s: Mat2,
+    /// The state (and its revision) this was predicted from:
+    /// [`SlamState::joint_innovation_from`] refuses a prediction from another
+    /// state or revision. [`StateStamp::DETACHED`] for one built by hand.
+    pub stamp: StateStamp,
 }
 
 impl PredictedMeasurement {
@@ -52,7 +57,8 @@ impl PredictedMeasurement {
     }
 }
 
-/// A pairing of a measurement with a feature of the state.
+/// A pairing of a measurement (range in metres, bearing in radians from the
+/// robot's heading) with a feature of the state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pairing {
     /// The feature index.
@@ -62,7 +68,9 @@ pub struct Pairing {
 }
 
 impl SlamState {
-    /// The predicted measurement of feature `i` with measurement noise `r`.
+    /// The predicted measurement of feature `i` with measurement noise `r`:
+    /// the 2×2 covariance of `(range, bearing)` in m², rad² (Table 4.1:
+    /// `diag(0.03², (0.125°)²)`).
     ///
     /// # Errors
     /// [`EkfError::NoSuchFeature`]; [`EkfError::Geometry`] when the feature
@@ -88,7 +96,8 @@ impl SlamState {
     }
 
     /// As [`SlamState::predict_measurement_with`], for a sensor mounted at
-    /// `mount` in the robot frame: the sensor's pose is `s = x_r ⊕ mount`,
+    /// `mount` in the robot frame (`(x, y, θ)`: metres forward and left,
+    /// radians): the sensor's pose is `s = x_r ⊕ mount`,
     /// `ẑ = h(s, f)` and `∂h/∂x_r = ∂h/∂s · J₁(x_r, mount)` (pose compounding).
     /// A swept footprint measures each feature from the sweep that saw it,
     /// a pose behind the end of the step (docs/MODEL.md, "swept footprint").
@@ -135,6 +144,6 @@ impl SlamState {
         let hprf = hr * prf * hf.transpose();
         let s = hr * prr * hr.transpose() + hprf + hprf.transpose() + hf * pff * hf.transpose() + r;
         let s = (s + s.transpose()) * 0.5;
-        PredictedMeasurement { feature: i, z_hat, h_robot: hr, h_feature: hf, s }
+        PredictedMeasurement { feature: i, z_hat, h_robot: hr, h_feature: hf, s, stamp: self.stamp }
     }
 }

@@ -14,8 +14,8 @@ impl JointInnovation {
     /// wraps it). Cost `O(|I|·k²)`, independent of the map size.
     ///
     /// # Errors
-    /// [`EkfError::BadCovariance`] when `state` is not the state this
-    /// innovation was computed from (dimension mismatch);
+    /// [`EkfError::StaleInnovation`] when `state` is not the state this
+    /// innovation was computed from, as it was then;
     /// [`EkfError::NoSuchFeature`] when an index is out of range (its
     /// `feature` field then carries the offending state index).
     pub fn posterior_marginal<const N: usize>(
@@ -93,8 +93,8 @@ impl JointInnovation {
     /// bit for bit.
     ///
     /// # Errors
-    /// [`EkfError::BadCovariance`] when `state` is not the state this
-    /// innovation was computed from.
+    /// [`EkfError::StaleInnovation`] when `state` is not the state this
+    /// innovation was computed from, as it was then.
     pub fn posterior_view<'a>(&'a self, state: &'a SlamState) -> Result<PosteriorView<'a>, EkfError> {
         self.check_state(state)?;
         let k2 = self.nu.len();

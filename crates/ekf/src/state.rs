@@ -2,7 +2,8 @@
 //! accessors and marginals, the prediction step and the covariance check.
 
 use crate::error::check_finite;
-use crate::{EkfError, feature_offset};
+use crate::validate::{check_covariance_input, symmetric_part};
+use crate::{EkfError, StateStamp, feature_offset};
 use faer::Mat;
 use nalgebra::{Matrix3x2, SMatrix, SVector};
 use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, Vec2, wrap_angle};
@@ -14,6 +15,8 @@ pub struct SlamState {
     pub(crate) cov: Mat<f64>,
     /// Rows (= columns) the covariance's allocation can hold.
     pub(crate) capacity: usize,
+    /// Which state this is and at which revision (kept by clones).
+    pub(crate) stamp: StateStamp,
 }
 
 /// Rows and columns of headroom kept in the covariance's allocation, so that
@@ -32,35 +35,96 @@ impl Clone for SlamState {
         }
         let mut mean = Vec::with_capacity(n + HEADROOM);
         mean.extend_from_slice(&self.mean);
-        Self { mean, cov, capacity: n + HEADROOM }
+        Self { mean, cov, capacity: n + HEADROOM, stamp: self.stamp }
     }
 }
 
 impl SlamState {
-    /// A state with only the robot, `N(robot, robot_cov)`.
+    /// A state with only the robot, `N(robot, robot_cov)`; `robot` in metres
+    /// and radians, `robot_cov` the covariance of `(x, y, θ)` in m², m², rad².
     ///
     /// # Errors
-    /// [`EkfError::NonFinite`] for non-finite inputs.
+    /// [`EkfError::NonFinite`] for non-finite inputs;
+    /// [`EkfError::Asymmetric`] or [`EkfError::NotPositiveSemiDefinite`] for
+    /// a covariance that is not symmetric positive semi-definite (the
+    /// tolerances of [`SlamState::from_joint`]).
     pub fn new(robot: Pose2, robot_cov: &Mat3) -> Result<Self, EkfError> {
         check_finite("robot pose", &[robot.x, robot.y, robot.theta])?;
         check_finite("robot covariance", robot_cov.as_slice())?;
+        check_covariance_input("robot covariance", 3, |i, j| robot_cov[(i, j)])?;
         let mut cov = Mat::<f64>::zeros(3, 3);
         for i in 0..3 {
             for j in 0..3 {
                 cov[(i, j)] = 0.5 * (robot_cov[(i, j)] + robot_cov[(j, i)]);
             }
         }
-        Ok(Self { mean: vec![robot.x, robot.y, wrap_angle(robot.theta)], cov, capacity: 3 })
+        Ok(Self { mean: vec![robot.x, robot.y, wrap_angle(robot.theta)], cov, capacity: 3, stamp: StateStamp::fresh() })
     }
 
-    /// Adds a feature known a priori, `N(m, Σ)`, uncorrelated with everything
-    /// else; returns its index.
+    /// A state from an arbitrary mean `[x, y, θ, f₁ₓ, f₁ᵧ, …]` (length
+    /// `3 + 2n`; metres and radians, θ wrapped to `(−π, π]`) and joint
+    /// covariance (`(3 + 2n) × (3 + 2n)`, in the same order and squared
+    /// units) — e.g. an estimate saved from [`SlamState::mean`] and
+    /// [`SlamState::covariance`], or made by another filter.
+    ///
+    /// The covariance must be finite, symmetric to
+    /// [`SYMMETRY_TOLERANCE`](crate::SYMMETRY_TOLERANCE)`·√(P_ii·P_jj)` and
+    /// positive semi-definite: non-negative variances, and the Cholesky
+    /// factorisation of `D⁻¹PD⁻¹ + `[`PSD_TOLERANCE`](crate::PSD_TOLERANCE)`·I`
+    /// (`D = diag(√P_ii)`, 1 where `P_ii = 0`) succeeds — for positive
+    /// variances, the correlation matrix has no eigenvalue below −10⁻⁹. Both
+    /// tolerances are relative, so units do not matter (the reasoning is in
+    /// the crate docs). The state keeps the exact symmetric part
+    /// `(P + Pᵀ)/2`, so a covariance that is already symmetric (every
+    /// `SlamState`'s) round-trips bit for bit. Cost `O(n³)` for the check.
     ///
     /// # Errors
-    /// [`EkfError::NonFinite`] for non-finite inputs.
+    /// [`EkfError::BadShape`] for a mean whose length is not `3 + 2n` or a
+    /// covariance of another size; [`EkfError::NonFiniteEntry`];
+    /// [`EkfError::Asymmetric`]; [`EkfError::NotPositiveSemiDefinite`] —
+    /// each naming the offending entry and value.
+    pub fn from_joint(mean: &[f64], cov: faer::MatRef<'_, f64>) -> Result<Self, EkfError> {
+        let n = mean.len();
+        if n < 3 || !(n - 3).is_multiple_of(2) {
+            return Err(EkfError::BadShape {
+                what: "state mean",
+                rows: n,
+                cols: 1,
+                rule: "must have 3 + 2n entries: x, y, θ of the robot, then x, y of each of n features".into(),
+            });
+        }
+        if cov.nrows() != n || cov.ncols() != n {
+            return Err(EkfError::BadShape {
+                what: "joint covariance",
+                rows: cov.nrows(),
+                cols: cov.ncols(),
+                rule: format!("must be {n} × {n}, the length of the mean"),
+            });
+        }
+        if let Some((i, &value)) = mean.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(EkfError::NonFiniteEntry { what: "state mean", row: i, col: 0, value });
+        }
+        check_covariance_input("joint covariance", n, |i, j| cov[(i, j)])?;
+        let mut p = Mat::<f64>::with_capacity(n + HEADROOM, n + HEADROOM);
+        p.resize_with(n, n, |i, j| symmetric_part(cov[(i, j)], cov[(j, i)]));
+        let mut m = Vec::with_capacity(n + HEADROOM);
+        m.extend_from_slice(mean);
+        m[2] = wrap_angle(m[2]);
+        Ok(Self { mean: m, cov: p, capacity: n + HEADROOM, stamp: StateStamp::fresh() })
+    }
+
+    /// Adds a feature known a priori, `N(m, Σ)` (metres, m²), uncorrelated
+    /// with everything else; returns its index.
+    ///
+    /// # Errors
+    /// [`EkfError::NonFinite`] for non-finite inputs;
+    /// [`EkfError::Asymmetric`] or [`EkfError::NotPositiveSemiDefinite`] for
+    /// a covariance that is not symmetric positive semi-definite (the
+    /// tolerances of [`SlamState::from_joint`]); the state is then unchanged.
     pub fn add_prior_feature(&mut self, feature: &Gaussian2) -> Result<usize, EkfError> {
         check_finite("a-priori feature mean", feature.mean.as_slice())?;
         check_finite("a-priori feature covariance", feature.cov.as_slice())?;
+        check_covariance_input("a-priori feature covariance", 2, |i, j| feature.cov[(i, j)])?;
         let n = self.dim();
         self.grow(n + 2);
         self.mean.extend_from_slice(&[feature.mean[0], feature.mean[1]]);
@@ -69,7 +133,16 @@ impl SlamState {
                 self.cov[(n + i, n + j)] = 0.5 * (feature.cov[(i, j)] + feature.cov[(j, i)]);
             }
         }
+        self.stamp.bump();
         Ok(self.n_features() - 1)
+    }
+
+    /// Which state this is, at which revision (see [`StateStamp`]): what a
+    /// [`PredictedMeasurement`](crate::PredictedMeasurement) or
+    /// [`JointInnovation`](crate::JointInnovation) computed now carries.
+    #[inline]
+    pub fn stamp(&self) -> StateStamp {
+        self.stamp
     }
 
     pub(crate) fn grow(&mut self, new_dim: usize) {
@@ -172,6 +245,11 @@ impl SlamState {
     /// noise covariance `q` (in the robot frame): `x_r ← x_r ⊕ u`,
     /// `P_rr ← J₁P_rrJ₁ᵀ + J₂QJ₂ᵀ`, `P_rf ← J₁P_rf`.
     ///
+    /// `u = (x, y, θ)` in metres and radians (forward, left, turn); `q` is
+    /// the covariance of `u`'s error in that order, `(x, y, θ)` in m², m²,
+    /// rad². A new revision of the state: innovations computed before it are
+    /// refused afterwards ([`StateStamp`]).
+    ///
     /// # Errors
     /// [`EkfError::NonFinite`] for a non-finite `u` or `q` (the state is unchanged).
     pub fn predict(&mut self, u: &Pose2, q: &Mat3) -> Result<(), EkfError> {
@@ -213,6 +291,7 @@ impl SlamState {
                 c2[j + 3] = col[2];
             }
         }
+        self.stamp.bump();
         Ok(())
     }
 

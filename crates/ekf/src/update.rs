@@ -10,16 +10,18 @@ impl SlamState {
     /// The EKF update with a joint innovation computed against this state, in
     /// Joseph form (see the crate docs). The covariance is symmetrised.
     ///
+    /// The innovation must come from this state as it is now (or from the
+    /// state this one is an unchanged clone of): an innovation from another
+    /// state, or from before a `predict`, `update` or `augment`, is refused.
+    /// A successful update with at least one pairing is a new revision.
+    ///
     /// # Errors
-    /// [`EkfError::BadCovariance`] when the innovation belongs to another
-    /// state, [`EkfError::NonFinite`] when the result is not finite (the
-    /// state is then unchanged).
+    /// [`EkfError::StaleInnovation`] when the innovation belongs to another
+    /// state or an earlier revision of this one ([`crate::StateStamp`]);
+    /// [`EkfError::NonFinite`] when the result is not finite. The state is
+    /// then unchanged.
     pub fn update(&mut self, ji: &JointInnovation) -> Result<(), EkfError> {
-        if ji.dim != self.dim() {
-            return Err(EkfError::BadCovariance {
-                detail: format!("joint innovation computed for dimension {}, state has {}", ji.dim, self.dim()),
-            });
-        }
+        ji.check_state(self)?;
         let k2 = ji.nu.len();
         if k2 == 0 {
             return Ok(());
@@ -115,10 +117,13 @@ impl SlamState {
                 lower[0] = 0.0;
             }
         }
+        self.stamp.bump();
         Ok(())
     }
 
-    /// Augments the state with a new feature measured as `z` (noise `r`):
+    /// Augments the state with a new feature measured as `z` (range m,
+    /// bearing rad; noise `r`, the covariance of `(range, bearing)` in m²,
+    /// rad²):
     /// `f = g(x_r, z)`, `P_ff = G_rP_rrG_rᵀ + G_zRG_zᵀ`, `P_f· = G_rP_r·`.
     /// Returns the new feature's index.
     ///
@@ -174,6 +179,7 @@ impl SlamState {
                 self.cov[(n + a, n + b)] = 0.5 * (pff[(a, b)] + pff[(b, a)]);
             }
         }
+        self.stamp.bump();
         Ok(self.n_features() - 1)
     }
 }

@@ -2,7 +2,7 @@
 //! joint `νᵀS_J⁻¹ν` on a state whose `S_J` is worked out by hand below.
 
 use nalgebra::{Matrix4, Vector3, Vector4};
-use naps_ekf::{Pairing, PredictedMeasurement, SlamState};
+use naps_ekf::{Pairing, PredictedMeasurement, SlamState, StateStamp};
 use naps_geometry::{Gaussian2, Mat2, Mat2x3, Mat3, Pose2, RangeBearing, Vec2, chi2_quantile};
 use std::f64::consts::FRAC_PI_2;
 
@@ -17,6 +17,7 @@ fn individual_mahalanobis_of_a_hand_computed_case() {
         h_robot: Mat2x3::zeros(),
         h_feature: Mat2::identity(),
         s: Mat2::new(4.0, 2.0, 2.0, 3.0),
+        stamp: StateStamp::DETACHED,
     };
     let z = RangeBearing::new(11.0, -1.5);
     assert_eq!(pm.innovation(&z), Vec2::new(1.0, -2.0));

@@ -218,9 +218,9 @@ fn errors_leave_the_state_unchanged() {
     bigger.augment(&RangeBearing::new(5.0, 0.1), &r).unwrap();
     let ji_big = bigger.joint_innovation(&pairs, &r).unwrap();
     let mut t = s.clone();
-    assert!(matches!(t.update(&ji_big), Err(EkfError::BadCovariance { .. })));
+    assert!(matches!(t.update(&ji_big), Err(EkfError::StaleInnovation { .. })));
     assert_eq!(t.mean(), s.mean());
-    assert!(matches!(ji_big.posterior_marginal(&s, &[0]), Err(EkfError::BadCovariance { .. })));
+    assert!(matches!(ji_big.posterior_marginal(&s, &[0]), Err(EkfError::StaleInnovation { .. })));
     let ji = s.joint_innovation(&pairs, &r).unwrap();
     assert!(ji.posterior_marginal(&s, &[s.dim()]).is_err(), "index out of range");
     // Duplicate, missing features and non-finite measurements.

@@ -344,8 +344,9 @@ impl HypothesisTree {
     ///
     /// # Errors
     /// [`TreeError::Config`] for inconsistent settings, [`TreeError::Ekf`]
-    /// for non-finite inputs, [`TreeError::NegativeInfo`] when the scan grid
-    /// cannot be built.
+    /// for non-finite inputs or a robot or feature covariance that is not
+    /// symmetric positive semi-definite (`naps_ekf::SlamState::new`),
+    /// [`TreeError::NegativeInfo`] when the scan grid cannot be built.
     pub fn new(config: TreeConfig, robot: Pose2, robot_cov: &Mat3, prior_map: &[Gaussian2]) -> Result<Self, TreeError> {
         if config.max_hypotheses == 0 {
             return Err(TreeError::Config { field: "max_hypotheses", value: 0.0, rule: "must be >= 1" });
