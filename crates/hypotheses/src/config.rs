@@ -161,7 +161,8 @@ pub struct TreeConfig {
     pub min_score: f64,
     /// Which matches `N_f` counts.
     pub match_count: MatchCount,
-    /// Measurement noise `R = diag(σ_r², σ_b²)`.
+    /// Measurement noise `R`: the 2×2 covariance of `(range, bearing)` in
+    /// m², rad² (Table 4.1: `diag(σ_r², σ_b²)`).
     pub measurement_noise: Mat2,
     /// The sonar footprint.
     pub sector: Sector,

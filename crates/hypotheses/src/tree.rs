@@ -443,7 +443,9 @@ impl HypothesisTree {
     }
 
     /// One step: predict every hypothesis with the commanded displacement
-    /// `control` (noise `odometry_cov`), branch on `scan`, score, prune.
+    /// `control` (`(x, y, θ)` in the robot frame, metres and radians; noise
+    /// `odometry_cov`, its covariance in m², m², rad²), branch on `scan`,
+    /// score, prune.
     ///
     /// # Errors
     /// [`TreeError::NonFinite`] for a non-finite control, noise or
