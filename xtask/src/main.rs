@@ -9,6 +9,7 @@
 use std::process::ExitCode;
 
 mod bench;
+mod package;
 mod reproduce;
 mod stress;
 mod util;
@@ -23,6 +24,8 @@ TASKS:
     reproduce   Regenerate every figure dataset of the thesis (CSV, SVG, manifest).
     bench       Missions per second per scorer, and the projected full reproduction time.
     stress      Many random-seed and extreme-config missions; counts every diagnostic.
+    package     `cargo package` every publishable crate (verified), then build examples/standalone.
+    standalone  Build and run examples/standalone, a user of naps-geometry, naps-ekf, naps-negative-info.
     help        Print this help.
 
 Run `cargo xtask <TASK> --help` for a task's options.
@@ -39,6 +42,8 @@ fn main() -> ExitCode {
         Some("reproduce") => reproduce::main(&rest),
         Some("bench") => bench::main(&rest),
         Some("stress") => stress::main(&rest),
+        Some("package") => package::main(&rest),
+        Some("standalone") => package::standalone_main(&rest),
         Some(other) => {
             eprintln!("error: unknown task '{other}'\n\n{HELP}");
             return ExitCode::from(2);

@@ -11,7 +11,9 @@ use std::sync::LazyLock;
 use toml::{Table, Value};
 
 /// The embedded baseline (Table 4.1 of the thesis plus the SPEC's choices).
-pub const BASELINE_TOML: &str = include_str!("../../../fixtures/baseline.toml");
+/// `crates/scenario/baseline.toml` is a symbolic link to
+/// `fixtures/baseline.toml`, so that the packaged crate carries the file.
+pub const BASELINE_TOML: &str = include_str!("../baseline.toml");
 
 /// The whole configuration of a mission (SPEC §2–8).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

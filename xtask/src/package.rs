@@ -1,0 +1,109 @@
+//! `cargo xtask package` — package every publishable crate as crates.io would
+//! receive it, and build the out-of-tree example that uses three of them.
+//!
+//! `cargo package --workspace` (cargo ≥ 1.90) packages the crates in
+//! dependency order and resolves the not-yet-published path dependencies
+//! from a local overlay of the crates it has just packaged, so the whole
+//! stack can be checked before anything is published. Verification (the
+//! default) then builds each `.crate` on its own, with only what is inside
+//! it. This needs the crates.io index (reachable from every NAPS machine),
+//! not a network beyond it; `--no-verify` skips the builds and checks the
+//! manifests, file lists and dependency resolution only.
+//!
+//! `cargo xtask standalone` builds and runs `examples/standalone`, a crate
+//! outside the workspace that depends on naps-geometry, naps-ekf and
+//! naps-negative-info by path and on nothing else (nalgebra and faer through
+//! their re-exports): what a user of those three crates compiles.
+
+use crate::util::{Failure, cargo, human_duration, workspace_root};
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+
+const HELP: &str = "\
+cargo xtask package — package and verify every publishable crate; build the standalone example
+
+USAGE:
+    cargo xtask package [OPTIONS]
+    cargo xtask standalone
+
+OPTIONS:
+    --no-verify        Do not build the packaged crates (manifests, file lists and resolution only)
+    --allow-dirty      Package uncommitted changes too
+    --skip-standalone  Do not build examples/standalone
+    -h, --help         Print this help
+
+`cargo package --workspace --exclude xtask --locked` packages naps-geometry, naps-ekf,
+naps-negative-info, naps-scenario, naps-hypotheses, naps-experiment and naps in dependency
+order, each against the others' just-packaged `.crate` files; the packages are left in
+TARGET/package. Verification builds each of them from its `.crate` alone (several minutes on
+two cores); `--no-verify` takes about 15 s.
+";
+
+/// Runs `cargo xtask package`.
+pub fn main(args: &[String]) -> Result<(), Failure> {
+    let (mut verify, mut allow_dirty, mut standalone) = (true, false, true);
+    for a in args {
+        match a.as_str() {
+            "-h" | "--help" => {
+                print!("{HELP}");
+                return Ok(());
+            }
+            "--no-verify" => verify = false,
+            "--allow-dirty" => allow_dirty = true,
+            "--skip-standalone" => standalone = false,
+            other => return Err(Failure::usage(format!("unknown option '{other}'\n\n{HELP}"))),
+        }
+    }
+    let root = workspace_root();
+    let started = Instant::now();
+    let mut cmd = Command::new(cargo());
+    cmd.args(["package", "--workspace", "--exclude", "xtask", "--locked"]).current_dir(&root);
+    if !verify {
+        cmd.arg("--no-verify");
+    }
+    if allow_dirty {
+        cmd.arg("--allow-dirty");
+    }
+    run(&mut cmd, "cargo package --workspace")?;
+    eprintln!(
+        "package: every crate packaged{} in {}",
+        if verify { " and verified" } else { " (not verified)" },
+        human_duration(started.elapsed())
+    );
+    if standalone {
+        build_standalone(&root)?;
+    }
+    Ok(())
+}
+
+/// Runs `cargo xtask standalone`.
+pub fn standalone_main(args: &[String]) -> Result<(), Failure> {
+    if let Some(a) = args.first() {
+        return match a.as_str() {
+            "-h" | "--help" => {
+                print!("{HELP}");
+                Ok(())
+            }
+            other => Err(Failure::usage(format!("unknown option '{other}'\n\n{HELP}"))),
+        };
+    }
+    build_standalone(&workspace_root())
+}
+
+/// Builds and runs `examples/standalone` with its own lock file (`--locked`:
+/// a dependency it does not declare cannot slip in).
+fn build_standalone(root: &Path) -> Result<(), Failure> {
+    let started = Instant::now();
+    let manifest = root.join("examples").join("standalone").join("Cargo.toml");
+    let mut cmd = Command::new(cargo());
+    cmd.arg("run").arg("--quiet").arg("--locked").arg("--manifest-path").arg(&manifest).current_dir(root);
+    run(&mut cmd, "cargo run --manifest-path examples/standalone/Cargo.toml")?;
+    eprintln!("standalone: built and ran in {}", human_duration(started.elapsed()));
+    Ok(())
+}
+
+fn run(cmd: &mut Command, what: &str) -> Result<(), Failure> {
+    let status = cmd.status().map_err(|e| Failure::runtime(format!("cannot run cargo: {e}")))?;
+    if status.success() { Ok(()) } else { Err(Failure::runtime(format!("{what} failed ({status})"))) }
+}
