@@ -20,7 +20,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-const HELP: &str = "\
+pub(crate) const HELP: &str = "\
 cargo xtask package — package and verify every publishable crate; build the standalone example
 
 USAGE:
@@ -40,38 +40,64 @@ TARGET/package. Verification builds each of them from its `.crate` alone (severa
 two cores); `--no-verify` takes about 15 s.
 ";
 
-/// Runs `cargo xtask package`.
-pub fn main(args: &[String]) -> Result<(), Failure> {
-    let (mut verify, mut allow_dirty, mut standalone) = (true, false, true);
+/// The options of `cargo xtask package`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Options {
+    verify: bool,
+    allow_dirty: bool,
+    standalone: bool,
+}
+
+/// Parses `cargo xtask package`'s options, or `None` after printing the help.
+pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
+    let mut o = Options { verify: true, allow_dirty: false, standalone: true };
     for a in args {
         match a.as_str() {
             "-h" | "--help" => {
                 print!("{HELP}");
-                return Ok(());
+                return Ok(None);
             }
-            "--no-verify" => verify = false,
-            "--allow-dirty" => allow_dirty = true,
-            "--skip-standalone" => standalone = false,
+            "--no-verify" => o.verify = false,
+            "--allow-dirty" => o.allow_dirty = true,
+            "--skip-standalone" => o.standalone = false,
             other => return Err(Failure::usage(format!("unknown option '{other}'\n\n{HELP}"))),
         }
     }
+    Ok(Some(o))
+}
+
+/// Parses `cargo xtask standalone`'s options (none), or `None` after printing the help.
+pub(crate) fn parse_standalone(args: &[String]) -> Result<Option<()>, Failure> {
+    match args.first().map(String::as_str) {
+        None => Ok(Some(())),
+        Some("-h" | "--help") => {
+            print!("{HELP}");
+            Ok(None)
+        }
+        Some(other) => Err(Failure::usage(format!("unknown option '{other}'\n\n{HELP}"))),
+    }
+}
+
+/// Runs `cargo xtask package`.
+pub fn main(args: &[String]) -> Result<(), Failure> {
+    let Some(o) = parse(args)? else { return Ok(()) };
     let root = workspace_root();
     let started = Instant::now();
     let mut cmd = Command::new(cargo());
     cmd.args(["package", "--workspace", "--exclude", "xtask", "--locked"]).current_dir(&root);
-    if !verify {
+    if !o.verify {
         cmd.arg("--no-verify");
     }
-    if allow_dirty {
+    if o.allow_dirty {
         cmd.arg("--allow-dirty");
     }
     run(&mut cmd, "cargo package --workspace")?;
     eprintln!(
         "package: every crate packaged{} in {}",
-        if verify { " and verified" } else { " (not verified)" },
+        if o.verify { " and verified" } else { " (not verified)" },
         human_duration(started.elapsed())
     );
-    if standalone {
+    if o.standalone {
         build_standalone(&root)?;
     }
     Ok(())
@@ -79,16 +105,10 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
 
 /// Runs `cargo xtask standalone`.
 pub fn standalone_main(args: &[String]) -> Result<(), Failure> {
-    if let Some(a) = args.first() {
-        return match a.as_str() {
-            "-h" | "--help" => {
-                print!("{HELP}");
-                Ok(())
-            }
-            other => Err(Failure::usage(format!("unknown option '{other}'\n\n{HELP}"))),
-        };
+    match parse_standalone(args)? {
+        Some(()) => build_standalone(&workspace_root()),
+        None => Ok(()),
     }
-    build_standalone(&workspace_root())
 }
 
 /// Builds and runs `examples/standalone` with its own lock file (`--locked`:

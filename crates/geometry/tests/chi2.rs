@@ -108,7 +108,7 @@ impl Dd {
     /// `e^self`: `self = k·ln 2 + r`, `e^r = (e^{r/1024})^{1024}` with the
     /// Taylor series of `e^{r/1024}` (`|r/1024| < 3.4·10⁻⁴`, 12 terms).
     fn exp(self) -> Dd {
-        const LN2: Dd = Dd { hi: 6.931_471_805_599_453e-1, lo: 2.319_046_813_846_299_6e-17 };
+        const LN2: Dd = Dd { hi: std::f64::consts::LN_2, lo: 2.319_046_813_846_299_6e-17 };
         let k = (self.hi / LN2.hi).round();
         let r = self.sub(LN2.mul(Dd::new(k))).ldexp(-10);
         let mut sum = Dd::new(1.0);
@@ -143,7 +143,7 @@ fn half_power(y: Dd, k: usize) -> Dd {
 /// `Γ(a + 1)` for `a = k/2`: `m!` for `k = 2m`, `(m+½)(m−½)…(½)·√π` for `k = 2m + 1`.
 fn gamma_a_plus_one(k: usize) -> Dd {
     let mut g = Dd::new(1.0);
-    if k % 2 == 0 {
+    if k.is_multiple_of(2) {
         for j in 1..=k / 2 {
             g = g.mul(Dd::new(j as f64));
         }
@@ -188,7 +188,7 @@ fn upper_poisson(k: usize, x: f64) -> Dd {
 
 /// The reference cdf (lower) or survival function (upper) of χ²_k at `x`.
 fn reference_tail(k: usize, x: f64, upper: bool) -> Dd {
-    match (k % 2 == 0, upper) {
+    match (k.is_multiple_of(2), upper) {
         (true, true) => upper_poisson(k, x),
         (true, false) => Dd::new(1.0).sub(upper_poisson(k, x)),
         (false, true) => Dd::new(1.0).sub(lower_series(k, x)),

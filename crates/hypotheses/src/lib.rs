@@ -43,12 +43,17 @@
 //! the star last) and sorted stably, so ties always break the same way.
 
 mod config;
+mod diagnostics;
 mod hypothesis;
 mod tree;
 
-pub use config::{GridSettings, MatchCount, NiMethod, NiSettings, NiState, Scorer, TreeConfig};
+pub use config::{
+    DistanceScale, GridSettings, MatchCount, MatchReward, NiMethod, NiSettings, NiState, Scorer, SharedProbability,
+    TreeConfig,
+};
+pub use diagnostics::{Diagnostics, StepReport};
 pub use hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms, StepAssociations};
-pub use tree::{Diagnostics, HypothesisTree, Scan, StepReport};
+pub use tree::{HypothesisTree, Scan};
 
 /// The README's example, compiled and run as a doctest.
 #[doc = include_str!("../README.md")]

@@ -21,6 +21,8 @@ Examples:
   naps run                                  # baseline, default missions, all three scorers
   naps run --missions 5000 --scorers pos,naps --json > baseline.json
   naps run --config my.toml --ni grid")]
+// Negative numbers reach the value parser, which names the flag and the value.
+#[command(allow_negative_numbers = true)]
 pub(crate) struct Args {
     /// Configuration file (TOML), merged over the embedded baseline.
     #[arg(long, value_name = "FILE")]
@@ -126,6 +128,17 @@ fn print_table(s: &RunSummary, custom: bool) {
             r.mean_max_hypotheses
         );
     }
+    println!();
+    println!("{:<6} {:>20} {:>18} {:>16}", "scorer", "survey steps seeing", "survey detections", "seek detections");
+    for r in &s.series {
+        println!(
+            "{:<6} {:>20} {:>18.1} {:>16.1}",
+            r.scorer.name(),
+            pct(r.survey_seeing_rate),
+            r.mean_survey_detections,
+            r.mean_seek_detections
+        );
+    }
     if !s.paired.is_empty() {
         println!();
         for p in &s.paired {
@@ -148,4 +161,5 @@ fn print_table(s: &RunSummary, custom: bool) {
     println!("true hyp: the true association history survived to the end; true ML: it was the final ML.");
     println!("consist.: a hypothesis that never matched a detection to a wrong feature survived (new features");
     println!("allowed); cons. ML: the final ML was such a hypothesis. max H: mean of the most hypotheses alive.");
+    println!("survey steps seeing: survey steps with at least one detection; detections: mean per mission.");
 }
