@@ -30,7 +30,7 @@ fn config_print_parses_back_to_the_baseline() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = stdout(&o);
     assert!(text.contains("[choice]"), "choices are visible");
-    assert!(text.contains("half_angle_deg = 11.25"));
+    assert!(text.contains("half_angle_deg = 22.5"), "the baseline half-angle is printed");
     assert_eq!(Config::from_toml_str(&text, "stdout").expect("parses"), Config::baseline());
     assert_eq!(text, Config::baseline().to_toml_string());
 }
