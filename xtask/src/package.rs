@@ -15,7 +15,7 @@
 //! naps-negative-info by path and on nothing else (nalgebra and faer through
 //! their re-exports): what a user of those three crates compiles.
 
-use crate::util::{Failure, cargo, human_duration, workspace_root};
+use crate::util::{Failure, cargo, human_duration, target_dir, workspace_root};
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
@@ -36,8 +36,9 @@ OPTIONS:
 `cargo package --workspace --exclude xtask --locked` packages naps-geometry, naps-ekf,
 naps-negative-info, naps-scenario, naps-hypotheses, naps-experiment and naps in dependency
 order, each against the others' just-packaged `.crate` files; the packages are left in
-TARGET/package. Verification builds each of them from its `.crate` alone (several minutes on
-two cores); `--no-verify` takes about 15 s.
+TARGET/package-verify/package. Verification builds each of them from its `.crate` alone, in
+TARGET/package-verify (about 5 minutes on two cores the first time, 1–2 minutes after);
+`--no-verify` takes about 15 s.
 ";
 
 /// The options of `cargo xtask package`.
@@ -83,8 +84,16 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
     let Some(o) = parse(args)? else { return Ok(()) };
     let root = workspace_root();
     let started = Instant::now();
+    // Its own target directory: the verification builds the packaged crates
+    // as registry packages, whose artifacts cargo never rebuilds for changed
+    // sources at the same version; here they can be forgotten (below).
+    let target = target_dir(&root).join("package-verify");
+    if o.verify {
+        forget_stale_packages(&target)?;
+    }
     let mut cmd = Command::new(cargo());
     cmd.args(["package", "--workspace", "--exclude", "xtask", "--locked"]).current_dir(&root);
+    cmd.env("CARGO_TARGET_DIR", &target);
     if !o.verify {
         cmd.arg("--no-verify");
     }
@@ -93,9 +102,10 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
     }
     run(&mut cmd, "cargo package --workspace")?;
     eprintln!(
-        "package: every crate packaged{} in {}",
+        "package: every crate packaged{} in {} (the .crate files are in {})",
         if o.verify { " and verified" } else { " (not verified)" },
-        human_duration(started.elapsed())
+        human_duration(started.elapsed()),
+        target.join("package").display()
     );
     if o.standalone {
         build_standalone(&root)?;
@@ -109,6 +119,47 @@ pub fn standalone_main(args: &[String]) -> Result<(), Failure> {
         Some(()) => build_standalone(&workspace_root()),
         None => Ok(()),
     }
+}
+
+/// Makes cargo verify against this run's packages, not an earlier run's.
+///
+/// Verification unpacks each just-packaged dependency from the overlay (a
+/// local registry in `TARGET/package/tmp-registry`) into
+/// `CARGO_HOME/registry/src/-HASH/NAME-VERSION` and builds it as a registry
+/// package. As for any registry, cargo takes a package of a given version to
+/// be immutable: it reuses an unpacked directory that exists, and the built
+/// artifacts whose fingerprint exists. Here the version stays 0.1.0 while
+/// the code changes, so a second run verified against the first run's
+/// naps-geometry (found when a type added to it was "missing" for
+/// naps-negative-info). So the NAPS crates unpacked from local registries
+/// (directories named `-HASH`) and the NAPS fingerprints of this task's own
+/// target directory are removed first; cargo unpacks and builds them again.
+fn forget_stale_packages(target: &Path) -> Result<(), Failure> {
+    let remove = |path: &Path| {
+        std::fs::remove_dir_all(path)
+            .map_err(|e| Failure::runtime(format!("cannot remove the stale '{}': {e}", path.display())))
+    };
+    let home = match std::env::var_os("CARGO_HOME") {
+        Some(h) if !h.is_empty() => Some(std::path::PathBuf::from(h)),
+        _ => std::env::var_os("HOME").map(|h| Path::new(&h).join(".cargo")),
+    };
+    let local_registries = home
+        .and_then(|h| std::fs::read_dir(h.join("registry").join("src")).ok())
+        .into_iter()
+        .flatten()
+        .filter_map(Result::ok)
+        .filter(|r| r.file_name().to_string_lossy().starts_with('-'))
+        .map(|r| r.path());
+    let fingerprints = ["debug", "release"].map(|profile| target.join(profile).join(".fingerprint"));
+    for dir in local_registries.chain(fingerprints) {
+        let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+        for entry in entries.filter_map(Result::ok) {
+            if entry.file_name().to_string_lossy().starts_with("naps") {
+                remove(&entry.path())?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Builds and runs `examples/standalone` with its own lock file (`--locked`:
