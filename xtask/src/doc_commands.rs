@@ -1,6 +1,6 @@
 //! Every `cargo xtask …` line of README.md, docs/*.md and of xtask's own
 //! help texts parses with the task's own parser (`reproduce::parse`,
-//! `bench::parse`, `stress::parse`): a documented task or flag that is
+//! `bench::parse`, `stress::parse`, `package::parse`): a documented task or flag that is
 //! renamed or removed fails here. Nothing is run — the tasks take minutes.
 //! The `naps …` lines are checked, and the cheap ones run, by
 //! crates/cli/tests/doc_commands.rs; both use the extractor
@@ -25,7 +25,7 @@ fn is_placeholder(word: &str) -> bool {
 }
 
 /// The tasks, for a usage line's `<TASK>`.
-const TASKS: [&str; 4] = ["help", "reproduce", "bench", "stress"];
+const TASKS: [&str; 6] = ["help", "reproduce", "bench", "stress", "package", "standalone"];
 
 /// Parses one documented command line with the task's parser (a usage
 /// line's `<TASK>` once per task, its `[OPTIONS]` as none).
@@ -54,6 +54,8 @@ fn parse(c: &DocCommand) -> Result<(), String> {
         Some("reproduce") => crate::reproduce::parse(rest).map(drop),
         Some("bench") => crate::bench::parse(rest).map(drop),
         Some("stress") => crate::stress::parse(rest).map(drop),
+        Some("package") => crate::package::parse(rest).map(drop),
+        Some("standalone") => crate::package::parse_standalone(rest).map(drop),
         Some(other) => Err(Failure::usage(format!("unknown task '{other}'"))),
     };
     parsed.map_err(|e| e.message.lines().next().unwrap_or_default().to_string())
@@ -72,6 +74,7 @@ fn every_documented_xtask_command_parses() {
         ("cargo xtask reproduce --help", crate::reproduce::HELP),
         ("cargo xtask bench --help", crate::bench::HELP),
         ("cargo xtask stress --help", crate::stress::HELP),
+        ("cargo xtask package --help", crate::package::HELP),
     ] {
         all.extend(help_commands(name, help));
     }
@@ -102,5 +105,8 @@ fn a_renamed_flag_is_caught() {
     assert!(parse(&bad(&["bench", "--missions", "0"])).is_err());
     assert!(parse(&bad(&["stress", "--scorers", "bogus"])).is_err());
     assert!(parse(&bad(&["reproduce-all"])).is_err());
+    assert!(parse(&bad(&["package", "--no-verfy"])).is_err());
+    assert!(parse(&bad(&["standalone", "--quick"])).is_err());
+    assert!(parse(&bad(&["package", "--no-verify", "--skip-standalone"])).is_ok());
     assert!(parse(&bad(&["reproduce", "--quick", "--figure", "4-4"])).is_ok());
 }

@@ -15,6 +15,7 @@ mod doc_commands;
 #[cfg(test)]
 #[path = "../../crates/cli/tests/support/doc_commands.rs"]
 mod doc_extract;
+mod package;
 mod reproduce;
 mod stress;
 mod util;
@@ -29,6 +30,8 @@ TASKS:
     reproduce   Regenerate every figure dataset of the thesis (CSV, SVG, manifest).
     bench       Missions per second per scorer, and the projected full reproduction time.
     stress      Many random-seed and extreme-config missions; counts every diagnostic.
+    package     `cargo package` every publishable crate (verified), then build examples/standalone.
+    standalone  Build and run examples/standalone, a user of naps-geometry, naps-ekf, naps-negative-info.
     help        Print this help.
 
 Run `cargo xtask <TASK> --help` for a task's options.
@@ -45,6 +48,8 @@ fn main() -> ExitCode {
         Some("reproduce") => reproduce::main(&rest),
         Some("bench") => bench::main(&rest),
         Some("stress") => stress::main(&rest),
+        Some("package") => package::main(&rest),
+        Some("standalone") => package::standalone_main(&rest),
         Some(other) => {
             eprintln!("error: unknown task '{other}'\n\n{HELP}");
             return ExitCode::from(2);

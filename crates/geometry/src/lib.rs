@@ -17,7 +17,7 @@
 //! | the area sensed during one measurement: the union of `k` sweeps' sectors along a step [3.3.1] | [`footprint::Footprint`] |
 //! | "does the swept area meet the 95 % ellipse" [3.3.2] | [`sensor::Sector::ellipse_meets`], [`footprint::Footprint::ellipse_meets`] |
 //! | 95 % ellipse of a 2-D Gaussian, Mahalanobis distance | [`gaussian::Gaussian2`] |
-//! | Bhattacharyya coefficient of two pose Gaussians (angle-aware) [4.1.2] | [`gaussian::bhattacharyya_coefficient_pose`] |
+//! | Bhattacharyya distance `D_B` and coefficient `exp(−D_B)` of two pose Gaussians (angle-aware) [4.1.2] | [`gaussian::bhattacharyya_distance_pose`], [`gaussian::bhattacharyya_coefficient_pose`] |
 //! | χ² quantiles for the gates | [`gaussian::chi2_quantile`] |
 //!
 //! ## Design
@@ -31,6 +31,13 @@
 //! positive definite, a sector with a non-positive range) returns a
 //! [`GeometryError`] carrying the offending values; nothing here panics on
 //! bad numbers.
+//!
+//! ## Features
+//!
+//! * `serde` (off by default): `Serialize`/`Deserialize` for [`Pose2`],
+//!   [`RangeBearing`] and [`Sector`] (a sector is read back through
+//!   [`Sector::new`], so it is validated). Without it the crate depends on
+//!   nalgebra, statrs and thiserror only.
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
 pub mod footprint;
@@ -38,8 +45,21 @@ pub mod gaussian;
 mod pose;
 pub mod sensor;
 
+/// nalgebra, whose fixed-size types this crate's API takes and returns
+/// (`naps_geometry::nalgebra::SMatrix`, …), so that a user needs no version
+/// of their own.
+pub use nalgebra;
+
+/// The README's example, compiled and run as a doctest.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 pub use footprint::Footprint;
-pub use gaussian::{Ellipse, Gaussian2, bhattacharyya_coefficient, bhattacharyya_coefficient_pose, chi2_quantile};
+pub use gaussian::{
+    Ellipse, Gaussian2, bhattacharyya_coefficient, bhattacharyya_coefficient_pose, bhattacharyya_distance,
+    bhattacharyya_distance_pose, chi2_quantile,
+};
 pub use pose::{Pose2, pose_difference, wrap_angle};
 pub use sensor::{RangeBearing, Sector};
 

@@ -128,8 +128,9 @@ impl HypothesisTree {
     ///
     /// # Errors
     /// [`TreeError::Config`] for inconsistent settings, [`TreeError::Ekf`]
-    /// for non-finite inputs, [`TreeError::NegativeInfo`] when the scan grid
-    /// cannot be built.
+    /// for non-finite inputs or a robot or feature covariance that is not
+    /// symmetric positive semi-definite (`naps_ekf::SlamState::new`),
+    /// [`TreeError::NegativeInfo`] when the scan grid cannot be built.
     pub fn new(config: TreeConfig, robot: Pose2, robot_cov: &Mat3, prior_map: &[Gaussian2]) -> Result<Self, TreeError> {
         if config.max_hypotheses == 0 {
             return Err(TreeError::Config { field: "max_hypotheses", value: 0.0, rule: "must be >= 1" });
@@ -226,7 +227,9 @@ impl HypothesisTree {
     }
 
     /// One step: predict every hypothesis with the commanded displacement
-    /// `control` (noise `odometry_cov`), branch on `scan`, score, prune.
+    /// `control` (`(x, y, θ)` in the robot frame, metres and radians; noise
+    /// `odometry_cov`, its covariance in m², m², rad²), branch on `scan`,
+    /// score, prune.
     ///
     /// # Errors
     /// [`TreeError::NonFinite`] for a non-finite control, noise or
