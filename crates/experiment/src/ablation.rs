@@ -80,12 +80,8 @@ pub enum AblationError {
         variant: &'static str,
         /// Its name.
         name: String,
-<<<<<<< HEAD
-        /// The configuration error.
-=======
         /// The configuration error (boxed: it is large, and every `Result`
         /// of this module would carry its size).
->>>>>>> lib
         source: Box<ConfigError>,
     },
     /// Flying a cell failed.
