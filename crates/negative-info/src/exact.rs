@@ -180,21 +180,8 @@ impl Exact {
     /// or the covariance has an eigenvalue below `−10⁻⁹·(|σ_xx| + |σ_yy|)`
     /// (not positive semi-definite beyond rounding).
     pub fn estimate(&self, g: &Gaussian2, sector: &Sector) -> Result<ExactEstimate, NiError> {
-        let invalid = |rule| NiError::InvalidGaussian {
-            rule,
-            mean: [g.mean[0], g.mean[1]],
-            cov: [g.cov[(0, 0)], g.cov[(0, 1)], g.cov[(1, 0)], g.cov[(1, 1)]],
-        };
-        if !is_finite_gaussian(g) {
-            return Err(invalid("non-finite entries"));
-        }
+        let (sxx, sxy, syy, l1) = checked_entries(g)?;
         let tol = self.effective_tolerance();
-        let (sxx, sxy, syy) = cov_entries(g);
-        let (l1, l2) = eigenvalues(sxx, sxy, syy);
-        let scale = sxx.abs() + syy.abs();
-        if l2 < -1e-9 * scale || sxx < -1e-9 * scale || syy < -1e-9 * scale {
-            return Err(invalid("covariance not positive semi-definite"));
-        }
         let (mx, my) = (g.mean[0], g.mean[1]);
         let radius = mx.hypot(my);
         let range = sector.range();
@@ -372,6 +359,30 @@ pub(crate) fn integrate_adaptive(f: impl Fn(f64) -> f64, cuts: &[f64], tol: f64)
     let value: f64 = pieces.iter().map(|p| p.value).sum();
     let error: f64 = pieces.iter().map(|p| p.error).sum();
     (value, error, pieces.len(), converged)
+}
+
+/// The covariance entries `(σ_xx, σ_xy, σ_yy)` and `λ_max` of a valid
+/// Gaussian: finite, and positive semi-definite beyond rounding (no
+/// eigenvalue or variance below `−10⁻⁹·(|σ_xx| + |σ_yy|)`).
+///
+/// # Errors
+/// [`NiError::InvalidGaussian`] naming the rule, with the mean and covariance.
+pub(crate) fn checked_entries(g: &Gaussian2) -> Result<(f64, f64, f64, f64), NiError> {
+    let invalid = |rule| NiError::InvalidGaussian {
+        rule,
+        mean: [g.mean[0], g.mean[1]],
+        cov: [g.cov[(0, 0)], g.cov[(0, 1)], g.cov[(1, 0)], g.cov[(1, 1)]],
+    };
+    if !is_finite_gaussian(g) {
+        return Err(invalid("non-finite entries"));
+    }
+    let (sxx, sxy, syy) = cov_entries(g);
+    let (l1, l2) = eigenvalues(sxx, sxy, syy);
+    let scale = sxx.abs() + syy.abs();
+    if l2 < -1e-9 * scale || sxx < -1e-9 * scale || syy < -1e-9 * scale {
+        return Err(invalid("covariance not positive semi-definite"));
+    }
+    Ok((sxx, sxy, syy, l1))
 }
 
 /// `erf(y) − erf(x)` for `x ≤ y`, by `erfc` when both have the same sign.

@@ -38,8 +38,8 @@
 //! quadrature: on a single sector the two agree to their tolerances, which
 //! the tests check, and that is what makes either a reference.
 
-use crate::exact::{Exact, ExactEstimate, diff_of_products, erf_diff, integrate_adaptive};
-use crate::{NiError, cov_entries, is_finite_gaussian};
+use crate::NiError;
+use crate::exact::{Exact, ExactEstimate, checked_entries, diff_of_products, erf_diff, integrate_adaptive};
 use naps_geometry::{Footprint, Gaussian2};
 use std::f64::consts::{FRAC_PI_2, PI, SQRT_2};
 
@@ -49,21 +49,8 @@ use std::f64::consts::{FRAC_PI_2, PI, SQRT_2};
 /// # Errors
 /// [`NiError::InvalidGaussian`] as [`Exact::estimate`].
 pub fn union_estimate(exact: &Exact, g: &Gaussian2, footprint: &Footprint) -> Result<ExactEstimate, NiError> {
-    let invalid = |rule| NiError::InvalidGaussian {
-        rule,
-        mean: [g.mean[0], g.mean[1]],
-        cov: [g.cov[(0, 0)], g.cov[(0, 1)], g.cov[(1, 0)], g.cov[(1, 1)]],
-    };
-    if !is_finite_gaussian(g) {
-        return Err(invalid("non-finite entries"));
-    }
+    let (sxx, sxy, syy, _) = checked_entries(g)?;
     let tol = exact.effective_tolerance();
-    let (sxx, sxy, syy) = cov_entries(g);
-    let scale = sxx.abs() + syy.abs();
-    let det0 = diff_of_products(sxx, syy, sxy, sxy);
-    if sxx < -1e-9 * scale || syy < -1e-9 * scale || det0 < -1e-9 * scale * scale {
-        return Err(invalid("covariance not positive semi-definite"));
-    }
     let sector = footprint.sector();
     let (range, alpha) = (sector.range(), sector.half_angle());
     let apexes = footprint.apexes();
