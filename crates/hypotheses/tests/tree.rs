@@ -254,3 +254,28 @@ fn unambiguous_world_ends_with_the_true_association_as_ml() {
         assert!(ml.robot().position().metric_distance(&pose.position()) < 0.5, "{scorer}");
     }
 }
+
+/// A scan whose sweep indices do not fit its footprint is refused with the
+/// offending value, and the tree is left as it was.
+#[test]
+fn a_scan_with_bad_sweep_indices_is_refused() {
+    use naps_geometry::Footprint;
+    use naps_hypotheses::TreeError;
+    let prior = [iso(10.0, 0.0, 0.1)];
+    let mut tree =
+        HypothesisTree::new(config(Scorer::Naps, mc()), Pose2::identity(), &diag3(0.1, 0.1, 0.01), &prior).unwrap();
+    let (u, q) = still();
+    let fp = Footprint::along_step(Sector::new(20.0, std::f64::consts::FRAC_PI_8).unwrap(), 2.0, 4);
+    let z = vec![RangeBearing::new(10.0, 0.0)];
+    let too_few = Scan::swept(z.clone(), fp, vec![]);
+    assert!(tree.clone().step(&u, &q, &too_few).is_ok(), "no indices: the last sweep for all");
+    for (sweeps, value, rule) in [
+        (vec![4], 4.0, "must index a sweep of the scan's footprint"),
+        (vec![0, 1], 2.0, "must be empty or one sweep index per measurement"),
+    ] {
+        let err = tree.step(&u, &q, &Scan::swept(z.clone(), fp, sweeps)).unwrap_err();
+        assert_eq!(err, TreeError::Config { field: "scan.sweeps", value, rule });
+        assert_eq!(tree.step_count(), 0, "the tree is unchanged");
+        assert_eq!(tree.hypotheses().len(), 1);
+    }
+}
