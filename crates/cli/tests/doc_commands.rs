@@ -232,6 +232,11 @@ fn plan(c: &DocCommand) -> Plan {
             "naps merge needs every shard of a finished sweep (tests/cli_sweep.rs merges real ones)",
         );
     }
+    if args.first().is_some_and(|s| s == "ablate") && args.iter().any(|a| a == "--replot") {
+        return Plan::ParseOnly(
+            "naps ablate --replot redraws a finished ablation's CSV (tests/ablation.rs of naps-experiment redraws one)",
+        );
+    }
     if parses(&args).is_err() {
         return Plan::ParseOnly(if args.len() == 1 {
             "a mention of a subcommand in prose (`naps sweep` keeps …)"
