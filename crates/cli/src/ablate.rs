@@ -50,7 +50,10 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         let csv = args.out.join("ablation.csv");
         let text = std::fs::read_to_string(&csv).map_err(|e| Failure::config(format!("{}: {e}", csv.display())))?;
         let dots = ablation::dots_from_csv(&spec, &text, &csv.display().to_string()).map_err(Failure::config)?;
-        let label = format!("{} − {}, points (95 % CI)", scorers.get(1).map_or("", |s| s.name()), scorers[0].name());
+        let label = match scorers.get(1) {
+            Some(&s) => ablation::difference_label(s, scorers[0]),
+            None => String::from("difference"),
+        };
         write_atomic(&args.out.join("ablation.svg"), ablation::plot(&spec, &dots, &label).as_bytes())?;
         eprintln!("ablate: redrew {}/ablation.svg from {} dots", args.out.display(), dots.len());
         return Ok(());

@@ -326,14 +326,16 @@ pub fn dots(cells: &[Cell]) -> Vec<Dot> {
 /// # Errors
 /// [`AblationError::Spec`] naming the line that does not fit the spec.
 pub fn dots_from_csv(spec: &AblationSpec, text: &str, origin: &str) -> Result<Vec<Dot>, AblationError> {
-    let fail = |line: usize, message: String| AblationError::Spec {
+    let fail = |line: u64, message: String| AblationError::Spec {
         origin: origin.to_string(),
         message: format!("line {line}: {message}"),
     };
+    let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(text.as_bytes());
     let mut out = Vec::new();
-    for (k, line) in text.lines().enumerate().skip(1) {
-        let fields = split_csv(line);
-        let get = |i: usize| fields.get(i).map(String::as_str).unwrap_or("");
+    for record in reader.records() {
+        let record = record.map_err(|e| fail(e.position().map_or(0, csv::Position::line), e.to_string()))?;
+        let line = record.position().map_or(0, csv::Position::line);
+        let get = |i: usize| record.get(i).unwrap_or("");
         if get(8).is_empty() {
             continue;
         }
@@ -341,51 +343,32 @@ pub fn dots_from_csv(spec: &AblationSpec, text: &str, origin: &str) -> Result<Ve
             .measure
             .iter()
             .position(|m| m.name == get(0))
-            .ok_or_else(|| fail(k + 1, format!("unknown measure '{}'", get(0))))?;
+            .ok_or_else(|| fail(line, format!("unknown measure '{}'", get(0))))?;
         let row = spec
             .row
             .iter()
             .position(|r| r.name == get(1))
-            .ok_or_else(|| fail(k + 1, format!("unknown row '{}'", get(1))))?;
+            .ok_or_else(|| fail(line, format!("unknown row '{}'", get(1))))?;
         let num = |i: usize| {
-            get(i).parse::<f64>().map_err(|_| fail(k + 1, format!("{} = '{}' is not a number", CSV_COLUMNS[i], get(i))))
+            get(i).parse::<f64>().map_err(|_| fail(line, format!("{} = '{}' is not a number", CSV_COLUMNS[i], get(i))))
         };
         out.push(Dot { row, measure, difference: num(8)?, low: num(9)?, high: num(10)? });
     }
     Ok(out)
 }
 
-/// Splits one CSV line with `"…"` quoting (`""` inside a quoted field).
-fn split_csv(line: &str) -> Vec<String> {
-    let mut fields = vec![String::new()];
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                chars.next();
-                if let Some(f) = fields.last_mut() {
-                    f.push('"');
-                }
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => fields.push(String::new()),
-            (c, _) => {
-                if let Some(f) = fields.last_mut() {
-                    f.push(c);
-                }
-            }
-        }
-    }
-    fields
+/// The plot's label for the difference of `scorer` against `reference`.
+pub fn difference_label(scorer: Scorer, reference: Scorer) -> String {
+    format!("{} − {}, points (95 % CI)", scorer.name(), reference.name())
 }
 
 /// A forest plot of the first paired difference (e.g. NAPS − POS) of every
 /// row, one panel per measure, with 95 % intervals.
 pub fn to_svg(spec: &AblationSpec, cells: &[Cell]) -> String {
-    let label = cells.first().and_then(|c| c.summary.paired.first()).map_or(String::from("difference"), |p| {
-        format!("{} − {}, points (95 % CI)", p.scorer.name(), p.reference.name())
-    });
+    let label = cells
+        .first()
+        .and_then(|c| c.summary.paired.first())
+        .map_or(String::from("difference"), |p| difference_label(p.scorer, p.reference));
     plot(spec, &dots(cells), &label)
 }
 

@@ -227,7 +227,8 @@ fn simulate_scan(
             continue;
         }
         let Some(sweep) = footprint.sweep_containing(&pose.to_local(f)) else { continue };
-        let z = if sweep == last && footprint.as_single().is_some() {
+        // One sector at the robot: the end pose itself (k = 1 keeps its former bytes).
+        let z = if footprint.as_single().is_some() {
             observe(pose, f)
         } else {
             observe(&pose.compose(&footprint.mount(sweep)), f)
@@ -353,8 +354,10 @@ pub struct Flight<'a> {
     survey_index: usize,
     seek_steps: u32,
     max_h: usize,
-    detections: [u32; 2],
-    survey_steps: [u32; 2],
+    survey_detections: u32,
+    seek_detections: u32,
+    survey_steps: u32,
+    survey_steps_seeing: u32,
     ending: Option<Ending>,
     step: u32,
 }
@@ -390,8 +393,10 @@ impl<'a> Flight<'a> {
             survey_index: 0,
             seek_steps: 0,
             max_h: 1,
-            detections: [0; 2],
-            survey_steps: [0; 2],
+            survey_detections: 0,
+            seek_detections: 0,
+            survey_steps: 0,
+            survey_steps_seeing: 0,
             ending: None,
             step: 0,
         })
@@ -466,10 +471,12 @@ impl<'a> Flight<'a> {
         let footprint = Footprint::along_step(self.prep.sector, advance, cfg.sensor.sweeps);
         let (scan, sources) = simulate_scan(self.prep, self.world, &self.truth_pose, &footprint, &mut self.streams);
         let seen = scan.measurements.len() as u32;
-        self.detections[usize::from(seeking)] += seen;
-        if !seeking {
-            self.survey_steps[0] += 1;
-            self.survey_steps[1] += u32::from(seen > 0);
+        if seeking {
+            self.seek_detections += seen;
+        } else {
+            self.survey_detections += seen;
+            self.survey_steps += 1;
+            self.survey_steps_seeing += u32::from(seen > 0);
         }
         // 4. Tree step.
         let report = match self.tree.step(&u, &q, &scan) {
@@ -533,11 +540,11 @@ impl<'a> Flight<'a> {
                 .iter()
                 .position(|h| judge(h, &self.truth, Judgement::Consistent)),
             ml_terms: *tree.ml().total(),
-            detections: self.detections[0] + self.detections[1],
-            survey_detections: self.detections[0],
-            seek_detections: self.detections[1],
-            survey_steps: self.survey_steps[0],
-            survey_steps_seeing: self.survey_steps[1],
+            detections: self.survey_detections + self.seek_detections,
+            survey_detections: self.survey_detections,
+            seek_detections: self.seek_detections,
+            survey_steps: self.survey_steps,
+            survey_steps_seeing: self.survey_steps_seeing,
             diagnostics: *tree.diagnostics(),
         }
     }
