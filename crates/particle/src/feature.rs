@@ -155,3 +155,12 @@ pub fn to_frame(pose: &Pose2, g: &Gaussian2) -> Gaussian2 {
     let rt = Mat2::new(c, s, -s, c);
     Gaussian2::new_unchecked(pose.to_local(&g.mean), symmetrise(&(rt * g.cov * rt.transpose())))
 }
+
+/// The "prediction" of a feature known exactly: `S = R` (no `H`, no `ẑ`);
+/// `None` unless `R` is positive definite. Used only for the density at the
+/// gate's boundary of a measurement that no feature could be predicted for.
+pub(crate) fn noise_only(r: &Mat2) -> Option<FeaturePrediction> {
+    let s = symmetrise(r);
+    let l = cholesky2(&s)?;
+    Some(FeaturePrediction { z_hat: RangeBearing::new(0.0, 0.0), h: Mat2::zeros(), r: *r, s, l })
+}

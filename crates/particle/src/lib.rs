@@ -43,39 +43,42 @@
 //!
 //! ## Choices
 //!
-//! * **[choice] the new-feature likelihood.** A measurement that matches
+//! * **\[choice\] the new-feature likelihood.** A measurement that matches
 //!   nothing adds `ln p_new`, the density `N(ν; 0, S*)` *on the gate's
 //!   boundary* `d² = χ²₂(p)`, where `S*` is the innovation covariance of the
 //!   measurement against its nearest feature (least `d²`, among those not
 //!   taken; `R` at the measured range if no feature can be predicted):
 //!   "a new feature is as likely as the least likely accepted match". A
 //!   constant `p_new` (FastSLAM's `p₀`) would have to be tuned to the map's
-//!   uncertainty; this one scales with it, and a particle never gains by
-//!   declaring a new feature where it could match one.
-//! * **[choice] association by likelihood.** Among the compatible features
+//!   uncertainty; this one scales with it, and an accepted match is never
+//!   less likely than a new feature against the same `S`. (Across particles
+//!   it is not a bound: a particle whose nearest feature is tight can pay
+//!   less for a new feature than another pays for a loose match.)
+//! * **\[choice\] association by likelihood.** Among the compatible features
 //!   the one of largest `N(ν; 0, S)` (the ML association of FastSLAM), not of
 //!   least `d²` (the baselines' nearest neighbour); ties go to the lowest
 //!   index. The gate is the baselines' (`≤ χ²₂(p)`, distinct features,
 //!   greedy in measurement order); new features are made after the
 //!   association, so no measurement matches a feature created in its own
 //!   step.
-//! * **[choice] the miss term is floored** at `ln(f64::MIN_POSITIVE)` through
+//! * **\[choice\] the miss term is floored** at `ln(f64::MIN_POSITIVE)` through
 //!   [`naps_negative_info::ln_miss`]: a miss the particle deems impossible
 //!   (`v̂ = P_f = 1`) costs about −708 rather than `−∞`, so a step in which
 //!   every particle makes such a miss still ranks them.
-//! * **[choice] only the a-priori features** carry negative information (as
-//!   the brief of the comparison asks); the features a particle created
-//!   itself do not.
-//! * **[choice] matches are reported by the particle's feature index**:
+//! * **\[choice\] only the a-priori features** carry negative information:
+//!   they are what the comparison with the tree is about (its `C_neg` runs
+//!   over the map it was given), and a feature a particle created itself
+//!   may be a duplicate or a false alarm whose visibility nothing tells.
+//! * **\[choice\] matches are reported by the particle's feature index**:
 //!   below [`ParticleFilter::n_prior`] the a-priori map's, above it the
 //!   particle's own features in creation order.
-//! * **[choice] the proposal is the motion model** (FastSLAM 1.0, not 2.0):
+//! * **\[choice\] the proposal is the motion model** (FastSLAM 1.0, not 2.0):
 //!   when `Q` is wide against `R`, many particles miss the gate each step
 //!   and pay `p_new`, and the filter leans on resampling; a particle that
 //!   explains an a-priori feature by a feature of its own can then live on
 //!   by matching it — which is what the explicit negative information
 //!   punishes (`tests/mission.rs` counts it).
-//! * **[choice] only `Q`'s diagonal** is used (independent components, as the
+//! * **\[choice\] only `Q`'s diagonal** is used (independent components, as the
 //!   simulator draws them).
 //!
 //! ## The draws contract
@@ -111,12 +114,18 @@
 //! form is [`ParticleFilter::particle`]).
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
+mod config;
 pub mod draw;
 pub mod feature;
+mod filter;
 mod resample;
+mod scan;
 
+pub use config::{DEFAULT_RESAMPLE_BELOW, MeasurementNoise, NegativeInfo, ParticleConfig};
 pub use feature::FeaturePrediction;
+pub use filter::{Particle, ParticleFilter, ParticleStepReport};
 pub use resample::{effective_sample_size, systematic_resample};
+pub use scan::ParticleScan;
 
 /// What can go wrong here; every variant carries the values that caused it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -176,3 +185,8 @@ pub enum ParticleError {
         particles: usize,
     },
 }
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -19,7 +19,7 @@ const EDGE: f64 = 1e-9;
 /// weights that are negative or NaN count as 0; if none is positive, every
 /// particle is its own parent.
 ///
-/// [choice] `u` is first mapped onto `[10⁻⁹, 1 − 10⁻⁹)`: with equal (or
+/// \[choice\] `u` is first mapped onto `[10⁻⁹, 1 − 10⁻⁹)`: with equal (or
 /// dyadic) weights `N·C_i` is an integer up to rounding, and `u = 0` would
 /// put a point on it — and rounding to either side, giving one particle two
 /// offspring and the next none. Keeping the points 10⁻⁹ away (far above the

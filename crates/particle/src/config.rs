@@ -1,0 +1,184 @@
+//! The filter's configuration: particle count, gate, measurement noise,
+//! resampling threshold and the negative-information model.
+
+use crate::ParticleError;
+use naps_geometry::Mat2;
+use naps_negative_info::FootprintProbability;
+use std::fmt;
+use std::sync::Arc;
+
+/// The measurement noise: `R`, the range variance growing with range,
+/// `σ_r(ρ)² = R_rr + (c·ρ)²` (as `naps_baselines::MeasurementNoise` and the
+/// tree's `TreeConfig::noise_at`). For gating, `ρ` is the distance from the
+/// sensor to the feature's mean; for a new feature, the measured range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeasurementNoise {
+    /// `R` at range 0: the covariance of `(range, bearing)`, m², rad².
+    pub r: Mat2,
+    /// `c`, metres of range σ per metre of range (0: constant `R`).
+    pub range_per_metre: f64,
+}
+
+impl MeasurementNoise {
+    /// A constant `R`.
+    #[inline]
+    pub const fn constant(r: Mat2) -> Self {
+        MeasurementNoise { r, range_per_metre: 0.0 }
+    }
+
+    /// `R` at range `range`.
+    #[inline]
+    pub fn at(&self, range: f64) -> Mat2 {
+        let c = self.range_per_metre;
+        if c == 0.0 {
+            return self.r;
+        }
+        let mut r = self.r;
+        r[(0, 0)] += (c * range) * (c * range);
+        r
+    }
+
+    /// Checks `R`: finite, exactly symmetric, positive semi-definite
+    /// (non-negative variances and determinant, to rounding); `c` finite and
+    /// non-negative.
+    ///
+    /// # Errors
+    /// [`ParticleError::NonFinite`], [`ParticleError::Invalid`] naming the entry.
+    pub fn validate(&self) -> Result<(), ParticleError> {
+        if let Some(&value) = self.r.iter().find(|v| !v.is_finite()) {
+            return Err(ParticleError::NonFinite { what: "noise.r", value });
+        }
+        let (a, b, c) = (self.r[(0, 0)], self.r[(0, 1)], self.r[(1, 1)]);
+        if b != self.r[(1, 0)] {
+            return Err(ParticleError::Invalid {
+                what: "noise.r asymmetry (r[0][1] − r[1][0])",
+                value: b - self.r[(1, 0)],
+                rule: "must be 0 (R symmetric)",
+            });
+        }
+        for (what, v) in [("noise.r[0][0]", a), ("noise.r[1][1]", c)] {
+            if v < 0.0 {
+                return Err(ParticleError::Invalid { what, value: v, rule: "a variance must be ≥ 0" });
+            }
+        }
+        let det = a * c - b * b;
+        if det < -1e-12 * (a * c).max(f64::MIN_POSITIVE) {
+            return Err(ParticleError::Invalid {
+                what: "noise.r determinant",
+                value: det,
+                rule: "must be ≥ 0 (R positive semi-definite)",
+            });
+        }
+        let g = self.range_per_metre;
+        if !g.is_finite() {
+            return Err(ParticleError::NonFinite { what: "noise.range_per_metre", value: g });
+        }
+        if g < 0.0 {
+            return Err(ParticleError::Invalid { what: "noise.range_per_metre", value: g, rule: "must be ≥ 0" });
+        }
+        Ok(())
+    }
+}
+
+/// Whether the weights see the explicit negative information of the scan.
+#[derive(Clone, Default)]
+pub enum NegativeInfo {
+    /// The plain filter: a particle is judged by its matches alone (its
+    /// "inherent" negative information: a particle that mispredicts loses
+    /// weight only through the likelihood of the matches it makes, or fails
+    /// to make).
+    #[default]
+    None,
+    /// Each a-priori feature not matched in a step multiplies the weight by
+    /// `1 − v̂·P_f`, `P_f` the feature's mass in the footprint.
+    Explicit {
+        /// How `P_f` is computed (`naps_negative_info::Exact`, `MonteCarlo`, or your own).
+        method: Arc<dyn FootprintProbability + Send + Sync>,
+        /// `v̂ ∈ [0, 1]`, the probability that a feature in the footprint is detected.
+        prior_visibility: f64,
+    },
+}
+
+impl fmt::Debug for NegativeInfo {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            NegativeInfo::None => f.write_str("None"),
+            NegativeInfo::Explicit { method, prior_visibility } => f
+                .debug_struct("Explicit")
+                .field("method", &method.name())
+                .field("prior_visibility", prior_visibility)
+                .finish(),
+        }
+    }
+}
+
+/// The filter's configuration.
+#[derive(Debug, Clone)]
+pub struct ParticleConfig {
+    /// `N ≥ 1`, the number of particles.
+    pub particles: usize,
+    /// `p` of the individual gate `χ²₂(p)`, in (0, 1).
+    pub gate_probability: f64,
+    /// `R`.
+    pub noise: MeasurementNoise,
+    /// Resample when `ESS < resample_below·N`; in `[0, 1]` (0: never, 1:
+    /// whenever the weights are not uniform). Default 0.5.
+    pub resample_below: f64,
+    /// Explicit negative information or none. Default none.
+    pub negative_info: NegativeInfo,
+}
+
+/// The default resampling threshold, `ESS < N/2`.
+pub const DEFAULT_RESAMPLE_BELOW: f64 = 0.5;
+
+impl ParticleConfig {
+    /// `particles` particles, gate probability `gate_probability`, noise
+    /// `noise`; resampling below `N/2`, no explicit negative information.
+    #[inline]
+    pub fn new(particles: usize, gate_probability: f64, noise: MeasurementNoise) -> Self {
+        ParticleConfig {
+            particles,
+            gate_probability,
+            noise,
+            resample_below: DEFAULT_RESAMPLE_BELOW,
+            negative_info: NegativeInfo::None,
+        }
+    }
+
+    /// The same configuration with explicit negative information.
+    #[inline]
+    pub fn with_negative_info(mut self, negative_info: NegativeInfo) -> Self {
+        self.negative_info = negative_info;
+        self
+    }
+
+    /// Checks every field; returns the gate `χ²₂(p)`.
+    ///
+    /// # Errors
+    /// [`ParticleError::Invalid`] / [`ParticleError::NonFinite`] naming the
+    /// field and its value.
+    pub fn validate(&self) -> Result<f64, ParticleError> {
+        if self.particles == 0 {
+            return Err(ParticleError::Invalid { what: "particles", value: 0.0, rule: "must be ≥ 1" });
+        }
+        let p = self.gate_probability;
+        if !(p > 0.0 && p < 1.0) {
+            return Err(ParticleError::Invalid { what: "gate_probability", value: p, rule: "must be within (0, 1)" });
+        }
+        self.noise.validate()?;
+        let r = self.resample_below;
+        if !(0.0..=1.0).contains(&r) {
+            return Err(ParticleError::Invalid { what: "resample_below", value: r, rule: "must be within [0, 1]" });
+        }
+        if let NegativeInfo::Explicit { prior_visibility: v, .. } = self.negative_info
+            && !(0.0..=1.0).contains(&v)
+        {
+            return Err(ParticleError::Invalid {
+                what: "negative_info.prior_visibility",
+                value: v,
+                rule: "must be within [0, 1]",
+            });
+        }
+        Ok(naps_geometry::chi2_quantile(2, p)?)
+    }
+}
