@@ -258,3 +258,47 @@ fn when_every_particle_fails_the_step_is_extinct() {
     assert_eq!(pf.particles(), before.particles());
     assert_eq!(pf.weights(), before.weights());
 }
+
+/// A measurement taken by a sweep behind the end pose is predicted from that
+/// sweep's mount: measured exactly from there it matches, with the density
+/// of `S` at the mounted sensor pose (from the end pose it would not match).
+#[test]
+fn a_swept_measurement_is_predicted_from_its_mount() {
+    let footprint = Footprint::along_step(sector(), 3.0, 3);
+    let robot = Pose2::new(2.0, 1.0, 0.4);
+    let f0 = g(9.0, 4.0, 0.3, 0.05, 0.2);
+    let f1 = g(10.0, -2.0, 0.3, 0.0, 0.3);
+    let mount = footprint.mount(0);
+    assert_eq!(mount, Pose2::new(-2.0, 0.0, 0.0));
+    let sensor = robot.compose(&mount);
+    let z = sensor::observe(&sensor, &f0.mean);
+    let scan = ParticleScan::from_sweeps(&[z], footprint, &[0]).unwrap();
+    assert_eq!(scan.measurements, [(z, mount)]);
+    // Particle 1 holds feature 0 with twice the covariance: the log weight
+    // ratio is that of the two match densities from the mounted sensor.
+    let wide = g(9.0, 4.0, 0.6, 0.1, 0.4);
+    let particles = vec![Particle::new(robot, vec![f0, f1]), Particle::new(robot, vec![wide, f1])];
+    let mut pf = ParticleFilter::from_particles(config(NegativeInfo::None), particles, rng()).unwrap();
+    pf.step(&Pose2::identity(), &Mat3::zeros(), &scan).unwrap();
+    assert_eq!(pf.robot(0), robot);
+    assert_eq!(pf.matched_at_last_step(0), [Some(0)]);
+    assert_eq!(pf.matched_at_last_step(1), [Some(0)]);
+    let r = noise().r;
+    let expected = ln_match(&sensor, &f0, &r, &z) - ln_match(&sensor, &wide, &r, &z);
+    let got = pf.log_weights()[0] - pf.log_weights()[1];
+    assert!((got - expected).abs() < 1e-9, "log ratio {got}, expected {expected}");
+    let from_robot = ln_match(&robot, &f0, &r, &sensor::observe(&robot, &f0.mean))
+        - ln_match(&robot, &wide, &r, &sensor::observe(&robot, &f0.mean));
+    assert!((from_robot - expected).abs() > 1e-3, "the test must tell the mount from the robot");
+    // From the end pose instead, the same measurement would not match f0.
+    let scan_at_robot = ParticleScan::at_robot(&[z], footprint);
+    let particles = vec![Particle::new(robot, vec![f0, f1]), Particle::new(robot, vec![wide, f1])];
+    let mut pf = ParticleFilter::from_particles(config(NegativeInfo::None), particles, rng()).unwrap();
+    pf.step(&Pose2::identity(), &Mat3::zeros(), &scan_at_robot).unwrap();
+    assert_eq!(pf.matched_at_last_step(0), [None]);
+    // The sweep indices are checked.
+    assert!(matches!(ParticleScan::from_sweeps(&[z], footprint, &[3]), Err(ParticleError::Invalid { .. })));
+    assert!(matches!(ParticleScan::from_sweeps(&[z, z], footprint, &[0]), Err(ParticleError::Shape { .. })));
+    let last = ParticleScan::from_sweeps(&[z], footprint, &[]).unwrap();
+    assert_eq!(last.measurements[0].1, footprint.mount(2));
+}
