@@ -19,6 +19,7 @@
 //! | 95 % ellipse of a 2-D Gaussian, Mahalanobis distance | [`gaussian::Gaussian2`] |
 //! | Bhattacharyya distance `D_B` and coefficient `exp(−D_B)` of two pose Gaussians (angle-aware) [4.1.2] | [`gaussian::bhattacharyya_distance_pose`], [`gaussian::bhattacharyya_coefficient_pose`] |
 //! | χ² quantiles for the gates | [`gaussian::chi2_quantile`] |
+//! | unicycle arc `f(x, (v, ω), dt)`, `F = ∂f/∂x`, `G = ∂f/∂(v, ω)`, `P′ = FPFᵀ + GMGᵀ` | [`unicycle::step`], [`unicycle::step_jacobians`], [`unicycle::propagate`] |
 //!
 //! ## Design
 //!
@@ -44,6 +45,7 @@ pub mod footprint;
 pub mod gaussian;
 mod pose;
 pub mod sensor;
+pub mod unicycle;
 
 /// nalgebra, whose fixed-size types this crate's API takes and returns
 /// (`naps_geometry::nalgebra::SMatrix`, …), so that a user needs no version
