@@ -1,0 +1,103 @@
+//! Calibration end to end on the excerpt, and the profile's TOML round trip.
+
+mod support;
+
+use naps_geometry::sensor::observe;
+use naps_geometry::{Vec2, wrap_angle};
+use naps_mrclam::{CalibrateOptions, Dataset, FrameOptions, SensorProfile, Subject, calibrate, split};
+use support::excerpt;
+
+#[test]
+fn the_profile_is_consistent_with_the_data() {
+    let d = Dataset::from_dir(excerpt()).unwrap();
+    let o = CalibrateOptions::default();
+    let p = calibrate(&d, &o).unwrap();
+    assert_eq!(p.robots, [1, 2]);
+    assert_eq!(p.dataset, "dataset6-excerpt");
+    let fov = p.field_of_view;
+    // Recompute the detections used independently: every landmark detection with
+    // ground truth and a non-gross residual lies in the fitted interval, and the
+    // extremes are attained.
+    let (mut used, mut gross) = (0u64, 0u64);
+    let (mut bmin, mut bmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    for robot in [1, 2] {
+        let log = d.robot(robot).unwrap();
+        let (input, labels) = split(&d, robot, &FrameOptions::default()).unwrap();
+        for (f, l) in input.frames.iter().zip(&labels.frames) {
+            let Some(pose) = log.groundtruth.pose_at(f.time, o.max_groundtruth_gap) else { continue };
+            for (det, lab) in f.detections.iter().zip(&l.detections) {
+                let Subject::Landmark(s) = lab.subject else { continue };
+                let m = d.landmark(s).unwrap();
+                let z = observe(&pose, &Vec2::new(m.x, m.y));
+                if (det.range - z.range).abs() > 0.5 || wrap_angle(det.bearing - z.bearing).abs() > 0.15 {
+                    gross += 1;
+                    continue;
+                }
+                used += 1;
+                assert!(fov.contains(det.range, det.bearing), "{det:?} outside {fov:?}");
+                bmin = bmin.min(det.bearing);
+                bmax = bmax.max(det.bearing);
+            }
+        }
+    }
+    assert_eq!(fov.n, used);
+    assert_eq!((fov.bearing_min, fov.bearing_max), (bmin, bmax));
+    assert_eq!(p.robot.iter().map(|r| r.gross).sum::<u64>(), gross);
+    // The camera looks forward, within about ±0.6 rad and 1–9 m (the files' own extremes).
+    assert!(
+        fov.bearing_min > -0.7 && fov.bearing_min < -0.2 && fov.bearing_max > 0.2 && fov.bearing_max < 0.7,
+        "{fov:?}"
+    );
+    assert!(fov.range_min > 0.5 && fov.range_max < 9.0 && fov.range_core[0] >= fov.range_min);
+    // Counts add up; P_D is a probability and far from 1 (the camera misses often).
+    let total: u64 = p.detection.n.iter().flatten().sum();
+    let det: u64 = p.detection.detected.iter().flatten().sum();
+    assert!(total > 1000 && det <= total);
+    for r in &p.robot {
+        assert!(r.in_view.n > 0 && r.in_view.detected <= r.in_view.n);
+        assert!(r.in_view.p() > 0.05 && r.in_view.p() < 0.9, "robot {} P_D {}", r.id, r.in_view.p());
+        // Adding the empty frames can only lower the per-frame P_D.
+        assert!(r.in_view.p() <= r.in_view_logged.p() + 1e-12);
+        assert!(r.period > 0.2 && r.period < 0.28, "period {}", r.period);
+        assert!(r.frames_synthesized > 0 && r.frames_logged > 50);
+        let b = r.burst;
+        assert!(b.after_detect.n + b.after_miss.n > 0);
+    }
+    // Misses are bursty here too: a detection makes the next one likelier.
+    assert!(p.burst.after_detect.p() > p.burst.after_miss.p(), "{:?}", p.burst);
+    // Noise: bearing σ of a few milliradians to centiradians, range σ centimetres to decimetres.
+    for bin in &p.noise {
+        assert!(bin.stats.n > 0 && bin.stats.bearing_sigma < 0.05 && bin.stats.range_sigma < 0.4, "{bin:?}");
+    }
+}
+
+#[test]
+fn the_profile_round_trips_through_toml() {
+    let d = Dataset::from_dir(excerpt()).unwrap();
+    let p = calibrate(&d, &CalibrateOptions::default()).unwrap();
+    let text = p.to_toml();
+    assert!(text.starts_with("# NAPS sensor profile calibrated on UTIAS MRCLAM dataset6-excerpt"));
+    assert!(text.contains("(n "), "n per cell in the comments");
+    let back = SensorProfile::from_toml(&text, "profile.toml").unwrap();
+    assert_eq!(back, p);
+    assert_eq!(back.to_toml(), text);
+    // A damaged table is refused with the file named.
+    let bad = text.replacen("range_edges = [0.0, ", "range_edges = [", 1);
+    let e = SensorProfile::from_toml(&bad, "profile.toml").unwrap_err();
+    assert!(e.to_string().starts_with("profile.toml: detection.n"), "{e}");
+    let e = SensorProfile::from_toml("dataset = 3", "x.toml").unwrap_err();
+    assert!(e.to_string().starts_with("x.toml: "), "{e}");
+}
+
+#[test]
+fn options_are_checked_and_robots_chosen() {
+    let d = Dataset::from_dir(excerpt()).unwrap();
+    let p = calibrate(&d, &CalibrateOptions { robots: Some(vec![2]), ..CalibrateOptions::default() }).unwrap();
+    assert_eq!(p.robot.len(), 1);
+    assert!(p.robot[0].blind.is_empty(), "no other robot to compare with: no mask");
+    let e = calibrate(&d, &CalibrateOptions { robots: Some(vec![4]), ..CalibrateOptions::default() }).unwrap_err();
+    assert!(e.to_string().starts_with("robot = 4"), "{e}");
+    let e =
+        calibrate(&d, &CalibrateOptions { range_edges: vec![1.0, 0.5], ..CalibrateOptions::default() }).unwrap_err();
+    assert!(e.to_string().starts_with("range_edges"), "{e}");
+}
