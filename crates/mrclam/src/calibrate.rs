@@ -102,24 +102,26 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 
 /// Bias, robust σ and sd of residual pairs `(Δr, Δb)`.
 fn noise_stats(res: &[(f64, f64)]) -> NoiseStats {
-    let one = |mut v: Vec<f64>| -> (f64, f64, f64) {
+    let one = |mut v: Vec<f64>| -> (f64, f64, f64, f64) {
         let n = v.len() as f64;
         let mean = v.iter().sum::<f64>() / n.max(1.0);
         let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
         let med = median(&mut v);
         let mut dev: Vec<f64> = v.iter().map(|x| (x - med).abs()).collect();
-        (med, 1.4826 * median(&mut dev), sd)
+        (med, 1.4826 * median(&mut dev), sd, mean)
     };
-    let (rb, rs, rsd) = one(res.iter().map(|r| r.0).collect());
-    let (bb, bs, bsd) = one(res.iter().map(|r| r.1).collect());
+    let (rb, rs, rsd, rm) = one(res.iter().map(|r| r.0).collect());
+    let (bb, bs, bsd, bm) = one(res.iter().map(|r| r.1).collect());
     NoiseStats {
         n: res.len() as u64,
         range_bias: rb,
         range_sigma: rs,
         range_sd: rsd,
+        range_mean: rm,
         bearing_bias: bb,
         bearing_sigma: bs,
         bearing_sd: bsd,
+        bearing_mean: bm,
     }
 }
 

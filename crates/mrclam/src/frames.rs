@@ -201,7 +201,7 @@ pub fn clock_times(logged: &[f64], period: f64) -> Vec<(f64, Option<usize>)> {
         if i > 0 {
             let a = logged[i - 1];
             let k = ((t - a) / period).round();
-            if k >= 2.0 && k < 1e6 {
+            if (2.0..1e6).contains(&k) {
                 let n = k as usize;
                 for j in 1..n {
                     out.push((a + (t - a) * j as f64 / k, None));

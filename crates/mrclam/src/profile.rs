@@ -50,12 +50,16 @@ pub struct NoiseStats {
     pub range_sigma: f64,
     /// Sample standard deviation of the range residual, metres.
     pub range_sd: f64,
+    /// Mean of the range residual, metres (differs from the median: the residual is skewed).
+    pub range_mean: f64,
     /// Median of the wrapped bearing residual, radians.
     pub bearing_bias: f64,
     /// Robust σ of the bearing residual, radians.
     pub bearing_sigma: f64,
     /// Sample standard deviation of the bearing residual, radians.
     pub bearing_sd: f64,
+    /// Mean of the bearing residual, radians.
+    pub bearing_mean: f64,
 }
 
 /// Noise of one range bin `[range_lo, range_hi)` (true range).
@@ -154,11 +158,17 @@ impl DetectionTable {
         Some(Count { n: *self.n.get(i)?.get(j)?, detected: *self.detected.get(i)?.get(j)? })
     }
 
-    /// The counts of range row `i` summed over its bearing columns.
-    pub fn row(&self, i: usize) -> Count {
-        let n = self.n.get(i).map_or(0, |r| r.iter().sum());
-        let detected = self.detected.get(i).map_or(0, |r| r.iter().sum());
-        Count { n, detected }
+    /// The counts of range row `i` summed over the bearing columns that lie
+    /// inside `[lo, hi]`.
+    pub fn row_within(&self, i: usize, lo: f64, hi: f64) -> Count {
+        let mut c = Count::default();
+        for (j, w) in self.bearing_edges.windows(2).enumerate() {
+            if w[0] >= lo && w[1] <= hi {
+                c.n += self.n.get(i).and_then(|r| r.get(j)).copied().unwrap_or(0);
+                c.detected += self.detected.get(i).and_then(|r| r.get(j)).copied().unwrap_or(0);
+            }
+        }
+        c
     }
 }
 
@@ -225,16 +235,18 @@ fn burst(c: &Burst) -> String {
 }
 
 fn stats(s: &NoiseStats) -> String {
-    format!(
-        "{{ n = {}, range_bias = {}, range_sigma = {}, range_sd = {}, bearing_bias = {}, bearing_sigma = {}, bearing_sd = {} }}",
-        s.n,
-        num(s.range_bias),
-        num(s.range_sigma),
-        num(s.range_sd),
-        num(s.bearing_bias),
-        num(s.bearing_sigma),
-        num(s.bearing_sd)
-    )
+    let fields = [
+        ("range_bias", s.range_bias),
+        ("range_sigma", s.range_sigma),
+        ("range_sd", s.range_sd),
+        ("range_mean", s.range_mean),
+        ("bearing_bias", s.bearing_bias),
+        ("bearing_sigma", s.bearing_sigma),
+        ("bearing_sd", s.bearing_sd),
+        ("bearing_mean", s.bearing_mean),
+    ];
+    let body: Vec<String> = fields.iter().map(|(k, v)| format!("{k} = {}", num(*v))).collect();
+    format!("{{ n = {}, {} }}", s.n, body.join(", "))
 }
 
 fn rows(v: &[Vec<u64>]) -> String {
@@ -310,9 +322,12 @@ impl SensorProfile {
             f.n
         );
         let d = &self.detection;
-        let _ = writeln!(s, "# P_D of unoccluded landmarks by true range (rows) over all bearing bins:");
+        let [lo, hi] = f.bearing_core;
+        let _ = writeln!(s, "# P_D of unoccluded landmarks by true range, over the bearing bins inside the core");
+        let _ = writeln!(s, "# [{lo:.3}, {hi:.3}] rad (blind bins of robots excluded):");
         for i in 0..d.range_edges.len().saturating_sub(1) {
-            let _ = writeln!(s, "#   r {:>4.1}-{:<4.1} m: {}", d.range_edges[i], d.range_edges[i + 1], p(&d.row(i)));
+            let c = d.row_within(i, lo, hi);
+            let _ = writeln!(s, "#   r {:>4.1}-{:<4.1} m: {}", d.range_edges[i], d.range_edges[i + 1], p(&c));
         }
         let _ = writeln!(s, "# P_D by bearing bin (columns), rows as above; '.' = n < 20:");
         let _ = writeln!(

@@ -115,9 +115,11 @@ impl BarcodeTable {
     }
 }
 
-/// The data lines of `text`: `(1-based line number, line, fields)`, and the
-/// number of comment lines.
-fn data_lines(text: &str) -> (Vec<(usize, &str, Vec<&str>)>, usize) {
+/// One data line: its 1-based number, its text, its fields.
+type DataLine<'a> = (usize, &'a str, Vec<&'a str>);
+
+/// The data lines of `text`, and the number of comment lines.
+fn data_lines(text: &str) -> (Vec<DataLine<'_>>, usize) {
     let mut comments = 0;
     let mut out = Vec::new();
     for (k, line) in text.lines().enumerate() {

@@ -101,3 +101,15 @@ fn options_are_checked_and_robots_chosen() {
         calibrate(&d, &CalibrateOptions { range_edges: vec![1.0, 0.5], ..CalibrateOptions::default() }).unwrap_err();
     assert!(e.to_string().starts_with("range_edges"), "{e}");
 }
+
+#[test]
+fn the_committed_dataset6_profile_reads_back() {
+    let path = support::excerpt().join("../dataset6-profile.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let p = SensorProfile::from_toml(&text, "dataset6-profile.toml").unwrap();
+    assert_eq!((p.dataset.as_str(), p.robots.as_slice()), ("dataset6", &[1, 2, 3, 4, 5][..]));
+    assert_eq!(p.to_toml(), text, "written by this version of to_toml (rerun `naps mrclam calibrate`)");
+    // The blind right side of robot 4 (docs/REALDATA.md) is in the mask.
+    let r4 = p.robot.iter().find(|r| r.id == 4).unwrap();
+    assert!(r4.blind.iter().any(|b| b[0] <= -0.3 && b[1] >= -0.15), "{:?}", r4.blind);
+}

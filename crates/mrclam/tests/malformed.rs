@@ -1,4 +1,5 @@
 //! Arbitrary and malformed lines never panic, and a bad line is named by its number.
+#![allow(clippy::panic)]
 
 use naps_mrclam::MrclamError;
 use naps_mrclam::read::{parse_barcodes, parse_groundtruth, parse_landmarks, parse_measurements, parse_odometry};

@@ -1,5 +1,5 @@
 //! Shared by the integration tests: the fixture and scratch datasets.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
 
