@@ -26,6 +26,7 @@ mod common;
 mod config_cmd;
 mod merge;
 mod mission;
+mod mrclam;
 mod ni;
 mod run;
 mod sweep;
@@ -88,6 +89,8 @@ enum Command {
     Merge(merge::Args),
     /// Toggle modelling choices one at a time and measure what each moves (paired).
     Ablate(ablate::Args),
+    /// Real data: read a UTIAS MRCLAM dataset and calibrate its camera against the ground truth.
+    Mrclam(mrclam::Args),
 }
 
 /// The binary's `clap::Command`: every subcommand, flag and help text
@@ -111,6 +114,7 @@ pub fn main() -> ExitCode {
         Command::Config(args) => config_cmd::run(args),
         Command::Sweep(args) => sweep::run(args),
         Command::Merge(args) => merge::run(args),
+        Command::Mrclam(args) => mrclam::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

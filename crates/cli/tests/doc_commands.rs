@@ -98,6 +98,8 @@ fn sample(sub: &str, flag: Option<&str>, word: &str) -> Option<&'static str> {
         (Some("--points"), _) => "0,1",
         (Some("--figure"), _) => "fig4-4",
         (Some("--measure"), _) => "baseline",
+        (Some("--data"), _) => "fixtures/mrclam/dataset6-excerpt",
+        (Some("--robots"), _) => "1,2",
         (None, _) if sub == "sweep" => "fixtures/figures/fig4-4.toml",
         (None, _) if sub == "ablate" => "fixtures/ablation.toml",
         (None, _) if sub == "merge" => "out/doc",
@@ -296,6 +298,12 @@ fn scratch() -> PathBuf {
     for entry in std::fs::read_dir(root().join("fixtures/profiles")).unwrap() {
         let path = entry.unwrap().path();
         std::fs::copy(&path, dir.join("fixtures/profiles").join(path.file_name().unwrap())).unwrap();
+    }
+    let excerpt = "fixtures/mrclam/dataset6-excerpt";
+    std::fs::create_dir_all(dir.join(excerpt)).unwrap();
+    for entry in std::fs::read_dir(root().join(excerpt)).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, dir.join(excerpt).join(path.file_name().unwrap())).unwrap();
     }
     std::fs::write(dir.join("my.toml"), "[world]\nvisibility = 0.5\n").unwrap();
     dir
