@@ -383,6 +383,18 @@ impl SensorProfile {
         s
     }
 
+    /// The calibrated detection probability of an unoccluded landmark at true
+    /// `(range, bearing)` seen by `robot`: 0 outside the field of view or in the
+    /// robot's blind mask, else the table's cell (`None` for a cell without
+    /// opportunities, or an unknown robot).
+    pub fn p_detect(&self, robot: u32, range: f64, bearing: f64) -> Option<f64> {
+        let r = self.robot.iter().find(|r| r.id == robot)?;
+        if !self.field_of_view.contains(range, bearing) || r.blind.iter().any(|b| (b[0]..b[1]).contains(&bearing)) {
+            return Some(0.0);
+        }
+        self.detection.cell(range, bearing).filter(|c| c.n > 0).map(|c| c.p())
+    }
+
     /// Reads a profile written by [`SensorProfile::to_toml`]; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<Self, MrclamError> {
         let p: Self =

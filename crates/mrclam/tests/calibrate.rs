@@ -113,3 +113,16 @@ fn the_committed_dataset6_profile_reads_back() {
     let r4 = p.robot.iter().find(|r| r.id == 4).unwrap();
     assert!(r4.blind.iter().any(|b| b[0] <= -0.3 && b[1] >= -0.15), "{:?}", r4.blind);
 }
+
+#[test]
+fn p_detect_applies_the_field_of_view_and_the_blind_masks() {
+    let text = std::fs::read_to_string(support::excerpt().join("../dataset6-profile.toml")).unwrap();
+    let p = SensorProfile::from_toml(&text, "dataset6-profile.toml").unwrap();
+    let ahead = p.p_detect(2, 2.2, 0.05).unwrap();
+    assert!(ahead > 0.2 && ahead < 0.7, "{ahead}");
+    assert_eq!(p.p_detect(4, 2.2, -0.4), Some(0.0), "robot 4's blind right side");
+    assert!(p.p_detect(2, 2.2, -0.4).unwrap() > 0.1, "robot 2 sees there");
+    assert_eq!(p.p_detect(2, 2.2, 1.0), Some(0.0), "outside the field of view");
+    assert_eq!(p.p_detect(2, 12.0, 0.0), Some(0.0));
+    assert_eq!(p.p_detect(9, 2.2, 0.0), None, "no such robot");
+}

@@ -130,3 +130,38 @@ fn split_puts_frames_on_the_clock_and_folds_odometry_per_frame() {
     let e = split(&d, 1, &FrameOptions { merge_within: -1.0, ..FrameOptions::default() }).unwrap_err();
     assert!(e.to_string().starts_with("merge_within = -1"), "{e}");
 }
+
+mod clock {
+    use naps_mrclam::{clock_times, estimate_period};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// A jittered camera with random unlogged frames: the estimated period is
+        /// within 1 % and the clock puts back exactly the dropped slots.
+        #[test]
+        fn the_clock_recovers_the_dropped_slots(
+            period in 0.1..0.5f64,
+            jitter in prop::collection::vec(-0.04..0.04f64, 200),
+            keep in prop::collection::vec(0.0..1.0f64, 200),
+            rate in 0.6..0.9f64,
+        ) {
+            let mut logged = Vec::new();
+            let mut slots = Vec::new();
+            for k in 0..200 {
+                let t = 50.0 + period * (k as f64 + jitter[k]);
+                if k == 0 || k == 199 || keep[k] < rate {
+                    logged.push(t);
+                    slots.push(true);
+                } else {
+                    slots.push(false);
+                }
+            }
+            let p = estimate_period(&logged).unwrap();
+            prop_assert!((p / period - 1.0).abs() < 0.01, "estimated {p}, true {period}");
+            let clock = clock_times(&logged, p);
+            prop_assert_eq!(clock.len(), 200);
+            let synthesized: Vec<bool> = clock.iter().map(|(_, i)| i.is_some()).collect();
+            prop_assert_eq!(synthesized, slots);
+        }
+    }
+}
