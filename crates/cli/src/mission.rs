@@ -2,9 +2,9 @@
 
 use super::Failure;
 use super::common::{load_config, write_atomic};
+use naps_experiment::Estimator;
 use naps_experiment::mission::fly;
 use naps_experiment::tree_config::Prepared;
-use naps_hypotheses::Scorer;
 use naps_scenario::rng::MissionSeed;
 use naps_scenario::sample_world;
 use std::path::PathBuf;
@@ -30,9 +30,9 @@ pub(crate) struct Args {
     /// Mission index within the seed.
     #[arg(long, default_value_t = 0)]
     mission: u64,
-    /// Scorer: pos, naps or ums.
-    #[arg(long, default_value = "naps", value_parser = |s: &str| s.parse::<Scorer>())]
-    scorer: Scorer,
+    /// Estimator: pos, naps, ums (the tree) or nn, jcbb (single-hypothesis).
+    #[arg(long, default_value = "naps", value_parser = |s: &str| s.parse::<Estimator>())]
+    scorer: Estimator,
     /// Override the negative-information method.
     #[arg(long, value_parser = ["exact", "monte_carlo", "grid"])]
     ni: Option<String>,

@@ -1,25 +1,33 @@
-//! `naps run`: the main job — paired Monte Carlo missions per scorer.
+//! `naps run`: the main job — paired Monte Carlo missions per estimator.
 
 use super::Failure;
 use super::common::{load_config, progress_bar};
+use naps_experiment::Estimator;
+use naps_experiment::mission::MissionRecord;
 use naps_experiment::run::{RunPlan, RunSummary, fly_missions, summarize};
 use naps_experiment::tree_config::Prepared;
-use naps_hypotheses::Scorer;
 use std::path::PathBuf;
 use std::time::Instant;
 
 /// Arguments of `naps run`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
-Every scorer flies the same worlds: mission i of seed S has the same true map, start, odometry
-noise, detections and measurement noise for POS, NAPS and UMS, so the NAPS − POS difference is a
-paired comparison (interval from the paired standard error; McNemar's exact test).
+Every estimator flies the same worlds: mission i of seed S has the same true map, start, odometry
+noise, detections and measurement noise for each, so the NAPS − POS difference is a paired
+comparison (interval from the paired standard error; McNemar's exact test).
+
+Estimators: the hypothesis tree under a scorer — pos (positive-only), naps (positive and negative
+information), ums (Unseen Match Scale) — or a single-hypothesis EKF a user would pick instead:
+nn (greedy nearest neighbour), jcbb (joint compatibility branch and bound). Each is compared with
+POS; the baselines also with NAPS. Time per mission is measured per estimator (wall clock of its
+own pass over the missions, times the threads, over the missions).
 
 Results are the same bytes for any thread count (RAYON_NUM_THREADS) and any machine.
 
 Examples:
   naps run                                  # baseline, default missions, all three scorers
   naps run --missions 5000 --scorers pos,naps --json > baseline.json
+  naps run --missions 200 --scorers nn,jcbb,pos,naps
   naps run --config my.toml --ni grid")]
 // Negative numbers reach the value parser, which names the flag and the value.
 #[command(allow_negative_numbers = true)]
@@ -27,7 +35,7 @@ pub(crate) struct Args {
     /// Configuration file (TOML), merged over the embedded baseline.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Missions per scorer.
+    /// Missions per estimator.
     #[arg(long, short = 'n', default_value_t = 1000)]
     missions: u64,
     /// Master seed; mission i uses (seed, i).
@@ -36,9 +44,9 @@ pub(crate) struct Args {
     /// Index of the first mission (to continue or split a run).
     #[arg(long, default_value_t = 0)]
     first: u64,
-    /// Comma-separated scorers: pos, naps, ums.
+    /// Comma-separated estimators: pos, naps, ums (the tree), nn, jcbb (single-hypothesis).
     #[arg(long, value_delimiter = ',', default_value = "pos,naps,ums", value_parser = parse_scorer)]
-    scorers: Vec<Scorer>,
+    scorers: Vec<Estimator>,
     /// Override the negative-information method of the configuration.
     #[arg(long, value_parser = ["exact", "monte_carlo", "grid"])]
     ni: Option<String>,
@@ -47,7 +55,7 @@ pub(crate) struct Args {
     json: bool,
 }
 
-fn parse_scorer(s: &str) -> Result<Scorer, String> {
+fn parse_scorer(s: &str) -> Result<Estimator, String> {
     s.parse()
 }
 
@@ -60,16 +68,34 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
     if args.missions == 0 {
         return Err(Failure::config("--missions = 0: must be >= 1"));
     }
-    let mut scorers = args.scorers.clone();
-    scorers.dedup();
+    let mut scorers: Vec<Estimator> = Vec::new();
+    for s in &args.scorers {
+        if !scorers.contains(s) {
+            scorers.push(*s);
+        }
+    }
     if scorers.is_empty() {
-        return Err(Failure::config("--scorers is empty: name at least one of pos, naps, ums"));
+        return Err(Failure::config("--scorers is empty: name at least one of pos, naps, ums, nn, jcbb"));
     }
     let prep = Prepared::new(config).map_err(Failure::config)?;
     let plan = RunPlan { seed: args.seed, first: args.first, count: args.missions, scorers };
-    let bar = progress_bar(plan.count, "missions");
+    let bar = progress_bar(plan.count * plan.scorers.len() as u64, "missions");
     let started = Instant::now();
-    let records = fly_missions(&prep, &plan, &|done| bar.set_position(done)).map_err(Failure::runtime)?;
+    // One pass per estimator, so each is timed alone; the records are the
+    // same as one paired pass (a mission depends on its seed only).
+    let threads = rayon::current_num_threads() as f64;
+    let mut columns: Vec<Vec<MissionRecord>> = Vec::with_capacity(plan.scorers.len());
+    let mut ms_per_mission = Vec::with_capacity(plan.scorers.len());
+    for (k, &scorer) in plan.scorers.iter().enumerate() {
+        let one = RunPlan { scorers: vec![scorer], ..plan.clone() };
+        let offset = k as u64 * plan.count;
+        let t = Instant::now();
+        let rows = fly_missions(&prep, &one, &|done| bar.set_position(offset + done)).map_err(Failure::runtime)?;
+        ms_per_mission.push(1e3 * t.elapsed().as_secs_f64() * threads / plan.count as f64);
+        columns.push(rows.into_iter().flatten().collect());
+    }
+    let records: Vec<Vec<MissionRecord>> =
+        (0..plan.count as usize).map(|i| columns.iter().map(|c| c[i].clone()).collect()).collect();
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
     let summary = summarize(&prep, &plan, &records);
@@ -81,6 +107,9 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
     }
     let per_sec = (plan.count as f64 * plan.scorers.len() as f64) / wall.max(1e-9);
     eprintln!("wall time {wall:.1} s on {} threads ({per_sec:.0} missions/s)", rayon::current_num_threads());
+    let times: Vec<String> =
+        plan.scorers.iter().zip(&ms_per_mission).map(|(s, ms)| format!("{} {ms:.2} ms", s.name())).collect();
+    eprintln!("time per mission (wall × threads / missions): {}", times.join(", "));
     Ok(())
 }
 

@@ -60,7 +60,7 @@ fn snapshot(prep: &Prepared, scorer: Scorer, want: impl Fn(usize) -> bool, label
         let world = sample_world(&prep.config, &seed);
         let mut flight = Flight::new(prep, &world, &seed, scorer).unwrap();
         loop {
-            let before = flight.tree().clone();
+            let before = flight.tree().expect("a tree scorer flies a tree").clone();
             let Ok(Some(s)) = flight.step() else { break };
             if s.step >= 16 && before.hypotheses().len() == 30 && want(s.scan.measurements.len()) {
                 let what = format!(

@@ -121,7 +121,7 @@ impl Tally {
     }
 
     fn record(&mut self, r: &MissionRecord) {
-        if let Some((_, t)) = self.scorers.iter_mut().find(|(s, _)| *s == r.scorer) {
+        if let Some((_, t)) = self.scorers.iter_mut().find(|(s, _)| r.scorer == *s) {
             t.flights += 1;
             t.successes += u64::from(r.success);
             match r.ending {

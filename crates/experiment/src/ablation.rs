@@ -22,9 +22,9 @@
 //! overrides = { world.visibility = 0.2 }
 //! ```
 
+use crate::estimator::Estimator;
 use crate::run::{RunPlan, RunSummary, fly_missions, summarize};
 use crate::tree_config::Prepared;
-use naps_hypotheses::Scorer;
 use naps_scenario::{Config, ConfigError};
 use serde::Deserialize;
 use std::fmt::Write as _;
@@ -106,7 +106,7 @@ pub struct Cell {
 /// [`AblationError::Spec`] naming the file for bad TOML, an unknown scorer,
 /// no rows or measures, or `n = 0`; [`AblationError::Config`] naming the
 /// row or measure whose override breaks a rule.
-pub fn parse(text: &str, origin: &str) -> Result<(AblationSpec, Vec<Scorer>), AblationError> {
+pub fn parse(text: &str, origin: &str) -> Result<(AblationSpec, Vec<Estimator>), AblationError> {
     let spec_err = |message: String| AblationError::Spec { origin: origin.to_string(), message };
     let spec: AblationSpec = toml::from_str(text).map_err(|e| spec_err(e.to_string()))?;
     if spec.n == 0 || spec.row.is_empty() || spec.measure.is_empty() {
@@ -115,7 +115,7 @@ pub fn parse(text: &str, origin: &str) -> Result<(AblationSpec, Vec<Scorer>), Ab
     let scorers = spec
         .scorers
         .iter()
-        .map(|s| s.parse::<Scorer>().map_err(|e| spec_err(format!("scorers: {e}"))))
+        .map(|s| s.parse::<Estimator>().map_err(|e| spec_err(format!("scorers: {e}"))))
         .collect::<Result<Vec<_>, _>>()?;
     if scorers.is_empty() {
         return Err(spec_err("scorers must name at least one scorer".into()));
@@ -167,7 +167,7 @@ fn flatten(table: &Table, prefix: String, out: &mut Vec<(String, Value)>) {
 /// As [`cell_config`], or the first mission failure.
 pub fn run(
     spec: &AblationSpec,
-    scorers: &[Scorer],
+    scorers: &[Estimator],
     n: u64,
     origin: &str,
     progress: &dyn Fn(usize, usize, &str),
@@ -358,7 +358,7 @@ pub fn dots_from_csv(spec: &AblationSpec, text: &str, origin: &str) -> Result<Ve
 }
 
 /// The plot's label for the difference of `scorer` against `reference`.
-pub fn difference_label(scorer: Scorer, reference: Scorer) -> String {
+pub fn difference_label(scorer: Estimator, reference: Estimator) -> String {
     format!("{} − {}, points (95 % CI)", scorer.name(), reference.name())
 }
 

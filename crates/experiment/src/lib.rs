@@ -10,6 +10,8 @@
 //!   three capture plans, the seek phase, the success test — and its
 //!   [`mission::MissionRecord`] (success, final distance, hypotheses, whether
 //!   the true association history survived, the ML's score terms).
+//! - [`estimator`]: what flies a mission — the tree under a scorer, or a
+//!   single-hypothesis baseline (nearest neighbour, JCBB).
 //! - [`run`]: N missions per scorer on the *same* worlds (paired seeds), in
 //!   parallel with rayon, summarised in mission order.
 //! - [`stats`]: proportions with Wilson intervals, paired differences,
@@ -26,6 +28,7 @@
 //! per step, so results are the same bytes for any number of threads.
 
 pub mod ablation;
+pub mod estimator;
 pub mod mission;
 pub mod render;
 pub mod run;
@@ -51,4 +54,20 @@ pub enum ExperimentError {
     /// The NI machinery could not be built.
     #[error(transparent)]
     NegativeInfo(#[from] naps_negative_info::NiError),
+    /// A single-hypothesis baseline was given inputs it rejects.
+    #[error(transparent)]
+    Baseline(#[from] naps_baselines::BaselineError),
+    /// The particle filter was given inputs it rejects.
+    #[error(transparent)]
+    Particle(#[from] naps_particle::ParticleError),
+    /// An estimator and a configuration that do not go together.
+    #[error("{what} is not supported: {why}")]
+    Unsupported {
+        /// The combination.
+        what: &'static str,
+        /// Why, and what to use instead.
+        why: &'static str,
+    },
 }
+
+pub use estimator::Estimator;

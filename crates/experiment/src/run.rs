@@ -7,6 +7,7 @@
 //! mission order and summarised in that order, so the summary's bytes do not
 //! either.
 
+use crate::estimator::Estimator;
 use crate::mission::{MissionRecord, fly_paired};
 use crate::stats::{MeanVar, PairedComparison, Proportion, Z95};
 use crate::tree_config::Prepared;
@@ -25,8 +26,8 @@ pub struct RunPlan {
     pub first: u64,
     /// Number of missions.
     pub count: u64,
-    /// Scorers flown on every mission.
-    pub scorers: Vec<Scorer>,
+    /// Estimators flown on every mission (paired).
+    pub scorers: Vec<Estimator>,
 }
 
 /// Flies the missions of `plan` in parallel; `progress` is called with the
@@ -55,7 +56,7 @@ pub fn fly_missions(
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SeriesSummary {
     /// The scorer.
-    pub scorer: Scorer,
+    pub scorer: Estimator,
     /// Missions flown.
     pub n: u64,
     /// Missions won.
@@ -97,9 +98,9 @@ pub struct SeriesSummary {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PairedSummary {
     /// The series.
-    pub scorer: Scorer,
+    pub scorer: Estimator,
     /// The reference.
-    pub reference: Scorer,
+    pub reference: Estimator,
     /// The 2×2 table.
     pub table: PairedComparison,
     /// `rate(scorer) − rate(reference)`.
@@ -134,7 +135,7 @@ pub struct RunSummary {
 }
 
 /// Summarises one scorer's records.
-pub fn summarize_series(scorer: Scorer, records: &[&MissionRecord]) -> SeriesSummary {
+pub fn summarize_series(scorer: Estimator, records: &[&MissionRecord]) -> SeriesSummary {
     let mut p = Proportion::default();
     let mut dist = MeanVar::default();
     let mut steps = MeanVar::default();
@@ -187,7 +188,7 @@ pub fn summarize_series(scorer: Scorer, records: &[&MissionRecord]) -> SeriesSum
 }
 
 /// The paired comparison of series `a` against `reference` (parallel slices of the same missions).
-pub fn compare(scorer: Scorer, a: &[&MissionRecord], reference: Scorer, b: &[&MissionRecord]) -> PairedSummary {
+pub fn compare(scorer: Estimator, a: &[&MissionRecord], reference: Estimator, b: &[&MissionRecord]) -> PairedSummary {
     let mut table = PairedComparison::default();
     for (x, y) in a.iter().zip(b) {
         table.record(x.success, y.success);
@@ -210,17 +211,16 @@ pub fn summarize(prep: &Prepared, plan: &RunPlan, records: &[Vec<MissionRecord>]
     let column = |s: usize| records.iter().map(|m| &m[s]).collect::<Vec<_>>();
     let series: Vec<SeriesSummary> =
         plan.scorers.iter().enumerate().map(|(s, &scorer)| summarize_series(scorer, &column(s))).collect();
-    let reference = plan.scorers.iter().position(|&s| s == Scorer::Pos);
-    let paired = match reference {
-        Some(r) => plan
-            .scorers
-            .iter()
-            .enumerate()
-            .filter(|&(s, _)| s != r)
-            .map(|(s, &scorer)| compare(scorer, &column(s), Scorer::Pos, &column(r)))
-            .collect(),
-        None => Vec::new(),
-    };
+    // Every estimator against POS; the baselines also against NAPS.
+    let mut paired = Vec::new();
+    for (reference, against) in [(Estimator::Pos, false), (Estimator::Naps, true)] {
+        let Some(r) = plan.scorers.iter().position(|&s| s == reference) else { continue };
+        for (s, &scorer) in plan.scorers.iter().enumerate() {
+            if s != r && (!against || scorer.scorer().is_none()) {
+                paired.push(compare(scorer, &column(s), reference, &column(r)));
+            }
+        }
+    }
     RunSummary {
         seed: plan.seed,
         first_mission: plan.first,

@@ -1,11 +1,14 @@
-//! From a scenario configuration to the tree's configuration, once per run.
+//! From a scenario configuration to the tree's configuration (and the
+//! single-hypothesis baselines', on the same gate and noise), once per run.
 
+use naps_baselines::{Baseline, MeasurementNoise, Method};
 use naps_geometry::Sector;
 use naps_hypotheses::{
     DistanceScale, GridSettings, MatchCount, MatchReward, NiMethod, NiSettings, NiState, Scorer, TreeConfig,
 };
 use naps_negative_info::exact::Exact;
 use naps_negative_info::monte_carlo::MonteCarlo;
+use naps_particle::{NegativeInfo, ParticleConfig};
 use naps_scenario::{Config, field_bounds};
 
 /// A validated configuration with everything that is costly to build
@@ -84,5 +87,53 @@ impl Prepared {
     /// The tree configuration for one scorer.
     pub fn tree_config(&self, scorer: Scorer) -> TreeConfig {
         TreeConfig { scorer, ..self.template.clone() }
+    }
+
+    /// The particle filter's configuration: `estimator.particles`, the
+    /// tree's gate and noise, and — with `explicit_ni` — the tree's per-scan
+    /// `P_f` method and `v_ap` in every particle's weight.
+    ///
+    /// # Errors
+    /// [`crate::ExperimentError::Unsupported`] for explicit NI with the grid
+    /// method (a scan-count grid per particle is not built).
+    pub fn particle_config(&self, explicit_ni: bool) -> Result<ParticleConfig, crate::ExperimentError> {
+        let e = &self.config.estimator;
+        let noise = naps_particle::MeasurementNoise {
+            r: self.template.measurement_noise,
+            range_per_metre: self.template.range_noise_per_metre,
+        };
+        let negative_info = match (&self.template.negative_info.method, explicit_ni) {
+            (_, false) => NegativeInfo::None,
+            (NiMethod::PerScan(method), true) => NegativeInfo::Explicit {
+                method: method.clone(),
+                prior_visibility: self.template.negative_info.prior_visibility,
+            },
+            (NiMethod::Grid(_), true) => {
+                return Err(crate::ExperimentError::Unsupported {
+                    what: "pf_naps with negative_info.method = \"grid\"",
+                    why: "the particle filter computes P_f per particle: use \"exact\" or \"monte_carlo\"",
+                });
+            }
+        };
+        Ok(ParticleConfig {
+            particles: e.particles,
+            gate_probability: self.template.gate_probability,
+            noise,
+            resample_below: e.particle_resample_below,
+            negative_info,
+        })
+    }
+
+    /// A single-hypothesis filter with the tree's gate and measurement
+    /// noise (the same `R(ρ)`), so that only the association strategy differs.
+    pub fn baseline(&self, method: Method) -> Baseline {
+        Baseline {
+            method,
+            gate_probability: self.template.gate_probability,
+            noise: MeasurementNoise {
+                r: self.template.measurement_noise,
+                range_per_metre: self.template.range_noise_per_metre,
+            },
+        }
     }
 }

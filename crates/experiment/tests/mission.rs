@@ -2,6 +2,7 @@
 //! independence, and the statistics of a run.
 #![allow(clippy::unwrap_used)]
 
+use naps_experiment::Estimator;
 use naps_experiment::mission::{Ending, fly, fly_paired};
 use naps_experiment::run::{RunPlan, fly_missions, summarize};
 use naps_experiment::tree_config::Prepared;
@@ -33,14 +34,18 @@ fn records_are_consistent() {
     let prep = baseline();
     for m in 0..4 {
         let seed = MissionSeed { master: 5, mission: m };
-        for r in fly_paired(&prep, &seed, &Scorer::ALL).unwrap() {
+        for r in fly_paired(&prep, &seed, &Estimator::ALL).unwrap() {
             assert_eq!(r.mission, m);
             assert!(r.final_distance.is_finite() && r.final_distance >= 0.0);
             assert_eq!(r.success, r.final_distance <= prep.config.mission.success_radius);
             assert!(r.seek_steps <= r.steps);
             assert!(r.seek_steps as usize <= prep.config.mission.seek_max_steps);
             assert!(r.final_hypotheses >= 1 && r.final_hypotheses <= r.max_hypotheses);
-            assert!(r.max_hypotheses <= prep.config.estimator.max_hypotheses);
+            let cap = match r.scorer {
+                Estimator::Pf | Estimator::PfNaps => prep.config.estimator.particles,
+                _ => prep.config.estimator.max_hypotheses,
+            };
+            assert!(r.max_hypotheses <= cap, "{}: {} > {cap}", r.scorer, r.max_hypotheses);
             assert_eq!(r.true_hypothesis_survived, r.true_hypothesis_rank.is_some());
             // The true history never matches a wrong feature, so it is also consistent,
             // and the best consistent hypothesis ranks at least as high.
@@ -81,7 +86,7 @@ fn scorers_are_paired() {
 #[test]
 fn results_do_not_depend_on_the_thread_count_or_the_split() {
     let prep = baseline();
-    let plan = RunPlan { seed: 4, first: 0, count: 6, scorers: vec![Scorer::Pos, Scorer::Naps] };
+    let plan = RunPlan { seed: 4, first: 0, count: 6, scorers: vec![Estimator::Pos, Estimator::Naps] };
     let run = |threads: usize, plan: &RunPlan| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| fly_missions(&prep, plan, &|_| {}).unwrap())

@@ -125,10 +125,12 @@ prop_compose! {
         assignments in prop_oneof![20 => 1usize..=64, 1 => Just(0usize)],
         squared in any::<bool>(),
         per_feature in any::<bool>(),
+        particles in 1usize..=50,
+        resample_below in 0.0f64..=1.0,
     ) -> EstimatorConfig {
         EstimatorConfig { max_hypotheses: h, bhattacharyya_threshold: chi_b, match_weight: lambda,
             gate_probability: gate, min_score, count_created_matches: created,
-            max_assignments: assignments,
+            max_assignments: assignments, particles, particle_resample_below: resample_below,
             distance: if squared { Distance::Squared } else { Distance::HalfSquared },
             match_reward: if per_feature { MatchReward::PerFeature } else { MatchReward::PerMatch } }
     }

@@ -2,6 +2,7 @@
 //! checkpoints and thread-count independence.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+use naps_experiment::Estimator;
 use naps_experiment::run::{RunPlan, fly_missions, summarize_series};
 use naps_experiment::sweep::{
     MISSION_COLUMNS, SUMMARY_COLUMNS, Shard, ShardInput, Sweep, SweepError, XValue, merge, missions_csv,
@@ -291,7 +292,7 @@ fn sweep_points_fly_the_same_missions_as_a_run() {
     let s = tiny();
     let rows = s.run_point(1, &[0, 1, 2, 3], &|_| {}).unwrap();
     let prep = Prepared::new(s.points[1].series[0].clone()).unwrap();
-    let plan = RunPlan { seed: s.seed, first: 0, count: 4, scorers: vec![Scorer::Pos] };
+    let plan = RunPlan { seed: s.seed, first: 0, count: 4, scorers: vec![Estimator::Pos] };
     let run = fly_missions(&prep, &plan, &|_| {}).unwrap();
     for (m, records) in run.iter().enumerate() {
         assert_eq!(rows[m].record, records[0], "mission {m}");
@@ -299,7 +300,7 @@ fn sweep_points_fly_the_same_missions_as_a_run() {
     // And the sweep's summary is `summarize_series` of those records.
     let out = s.outputs(4, s.run(4, Shard::WHOLE, &|_| {}).unwrap()).unwrap();
     let refs: Vec<_> = run.iter().map(|r| &r[0]).collect();
-    assert_eq!(out.points[1].series[0], summarize_series(Scorer::Pos, &refs));
+    assert_eq!(out.points[1].series[0], summarize_series(Estimator::Pos, &refs));
     assert!(out.points[1].paired[0].is_none() && out.points[1].paired[1].is_some());
 }
 

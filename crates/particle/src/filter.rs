@@ -72,6 +72,8 @@ pub struct ParticleFilter {
     particles: Vec<Particle>,
     log_weights: Vec<f64>,
     weights: Vec<f64>,
+    /// Per particle, the index it came from at the last step.
+    parents: Vec<usize>,
     rng: Pcg64,
 }
 
@@ -206,6 +208,7 @@ impl ParticleFilter {
             particles,
             log_weights: vec![-(n as f64).ln(); n],
             weights: vec![1.0 / n as f64; n],
+            parents: (0..n).collect(),
             rng,
         })
     }
@@ -260,15 +263,16 @@ impl ParticleFilter {
         let weights = normalise(&mut log_w).ok_or(ParticleError::Extinct { particles: next.len() })?;
         report.ess = effective_sample_size(&weights);
         let n = next.len();
-        let (particles, log_weights, weights) = if report.ess < self.config.resample_below * n as f64 {
+        let (particles, log_weights, weights, parents) = if report.ess < self.config.resample_below * n as f64 {
             report.resamplings = 1;
             let parents = systematic_resample(&weights, draw::uniform01(&mut rng));
             let resampled = parents.iter().filter_map(|&i| next.get(i).cloned()).collect();
-            (resampled, vec![-(n as f64).ln(); n], vec![1.0 / n as f64; n])
+            (resampled, vec![-(n as f64).ln(); n], vec![1.0 / n as f64; n], parents)
         } else {
-            (next, log_w, weights)
+            (next, log_w, weights, (0..n).collect())
         };
         self.particles = particles;
+        self.parents = parents;
         self.log_weights = log_weights;
         self.weights = weights;
         self.rng = rng;
@@ -363,6 +367,13 @@ impl ParticleFilter {
             ni_skipped,
             failed,
         }
+    }
+
+    /// Per particle, the index (before the last step) of the particle it
+    /// descends from: itself unless the last step resampled. A caller that
+    /// keeps per-particle data (an association history) follows it.
+    pub fn parents(&self) -> &[usize] {
+        &self.parents
     }
 
     /// The index of the particle of highest weight (the lowest index of equal weights).

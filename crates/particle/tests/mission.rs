@@ -220,3 +220,35 @@ fn end_to_end_the_map_beats_dead_reckoning() {
     }
     assert!(own[1] < own[0], "own features of the best particles: {own:?} (without, with NI)");
 }
+
+/// `parents` tells where each particle came from: itself when a step does
+/// not resample; under resampling a non-decreasing list (systematic
+/// resampling walks the weights in order) whose children are copies of
+/// their parent — the same pose and map for the same parent.
+#[test]
+fn parents_follow_the_resampling() {
+    let (scans, map) = (mission(12, 1007).1, prior_map(&mut rng(2007)));
+    for (below, resamples) in [(0.0, false), (1.0, true)] {
+        let mut config = ParticleConfig::new(64, 0.99, noise()).with_negative_info(explicit());
+        config.resample_below = below;
+        let mut pf = ParticleFilter::new(config, Pose2::identity(), &Mat3::zeros(), &map, rng(7)).unwrap();
+        assert_eq!(pf.parents(), (0..64).collect::<Vec<_>>(), "before any step");
+        for scan in &scans {
+            let report = pf.step(&Pose2::new(1.0, 0.0, 0.0), &q(), scan).unwrap();
+            assert_eq!(report.resamplings == 1, resamples);
+            let parents = pf.parents().to_vec();
+            assert_eq!(parents.len(), 64);
+            if !resamples {
+                assert_eq!(parents, (0..64).collect::<Vec<_>>());
+                continue;
+            }
+            assert!(parents.windows(2).all(|w| w[0] <= w[1]) && parents.iter().all(|&p| p < 64), "{parents:?}");
+            for i in 1..64 {
+                if parents[i] == parents[i - 1] {
+                    let (a, b) = (pf.particle(i - 1).unwrap(), pf.particle(i).unwrap());
+                    assert_eq!((a.robot(), a.features()), (b.robot(), b.features()), "particles {} and {i}", i - 1);
+                }
+            }
+        }
+    }
+}

@@ -126,6 +126,11 @@ pub struct EstimatorConfig {
     /// Most joint assignments enumerated per hypothesis and scan; the rest of
     /// that hypothesis' children are not built (a counted diagnostic).
     pub max_assignments: usize,
+    /// Particles of the particle-filter estimators (`pf`, `pf_naps`).
+    pub particles: usize,
+    /// The particle filter resamples when its effective sample size falls
+    /// below this fraction of the particles.
+    pub particle_resample_below: f64,
 }
 
 /// How `P_f` and the negative-information term are computed (docs/MODEL.md).

@@ -68,6 +68,8 @@ impl Config {
                 distance: Distance::Squared,
                 match_reward: MatchReward::PerMatch,
                 max_assignments: 4096,
+                particles: 200,
+                particle_resample_below: 0.5,
             },
             negative_info: NegativeInfoConfig {
                 method: NiMethod::MonteCarlo,
@@ -251,6 +253,18 @@ impl Config {
                 "max_assignments",
                 int(e.max_assignments),
                 "most joint assignments enumerated per hypothesis and scan, a safety cap counted when hit [choice] docs/MODEL.md: the thesis enumerates all",
+            ),
+            k(
+                "estimator",
+                "particles",
+                int(e.particles),
+                "particles of the particle-filter estimators pf and pf_naps (not the tree's) [choice] docs/MODEL.md: the thesis names no filter (§5.2.1)",
+            ),
+            k(
+                "estimator",
+                "particle_resample_below",
+                float(e.particle_resample_below),
+                "the particle filter resamples when its effective sample size < this × particles [choice] docs/MODEL.md: the usual N/2",
             ),
             k(
                 "negative_info",

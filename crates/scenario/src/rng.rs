@@ -68,11 +68,14 @@ pub enum Purpose {
     Clutter = 8,
     /// Code 9: any randomness of the hypothesis tree (tie-breaking, sampling).
     Branching = 9,
+    /// Code 10: the particle filter's draws (initial particles, motion
+    /// samples, resampling), in the order `naps-particle` documents.
+    Particles = 10,
 }
 
 impl Purpose {
     /// Every purpose, in code order.
-    pub const ALL: [Purpose; 9] = [
+    pub const ALL: [Purpose; 10] = [
         Purpose::Map,
         Purpose::Features,
         Purpose::Target,
@@ -82,6 +85,7 @@ impl Purpose {
         Purpose::MeasurementNoise,
         Purpose::Clutter,
         Purpose::Branching,
+        Purpose::Particles,
     ];
 
     /// The stable numeric code that enters the stream derivation.
@@ -102,6 +106,7 @@ impl Purpose {
             Purpose::MeasurementNoise => "measurement_noise",
             Purpose::Clutter => "clutter",
             Purpose::Branching => "branching",
+            Purpose::Particles => "particles",
         }
     }
 }
@@ -235,7 +240,7 @@ mod tests {
     #[test]
     fn purpose_codes_are_pinned() {
         let codes: Vec<u64> = Purpose::ALL.iter().map(|p| p.code()).collect();
-        assert_eq!(codes, vec![1, 2, 3, 4, 5, 6, 7, 8, 9]);
+        assert_eq!(codes, vec![1, 2, 3, 4, 5, 6, 7, 8, 9, 10]);
     }
 
     #[test]

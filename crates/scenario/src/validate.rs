@@ -168,6 +168,8 @@ impl Config {
         let e = &self.estimator;
         int_within("estimator.max_hypotheses", u(e.max_hypotheses), 1, 10_000)?;
         int_within("estimator.max_assignments", u(e.max_assignments), 1, 1_000_000)?;
+        int_within("estimator.particles", u(e.particles), 1, 1_000_000)?;
+        within("estimator.particle_resample_below", e.particle_resample_below, 0.0, 1.0, false, false)?;
         let dim = 3.0 + 2.0 * (w.rows * w.cols) as f64;
         let bytes = 2.0 * e.max_hypotheses as f64 * dim * dim * 8.0;
         if bytes > MAX_COVARIANCE_BYTES {

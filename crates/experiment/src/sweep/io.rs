@@ -110,8 +110,8 @@ pub struct SweepInfo {
 pub struct InfoSeries {
     /// Display name.
     pub name: String,
-    /// Scorer.
-    pub scorer: Scorer,
+    /// Estimator.
+    pub scorer: Estimator,
 }
 
 /// A point of [`SweepInfo`].
@@ -277,7 +277,7 @@ pub fn parse_missions_csv(text: &str, origin: &str) -> Result<Vec<MissionRow>, S
             "" => Ok(None),
             s => s.parse::<usize>().map(Some).map_err(|_| bad(i, "expected a rank or nothing")),
         };
-        let scorer: Scorer = get(3).parse().map_err(|e: String| bad(3, &e))?;
+        let scorer: Estimator = get(3).parse().map_err(|e: String| bad(3, &e))?;
         let ending = ending_by_name(get(9)).ok_or_else(|| bad(9, "expected arrived, budget or extinct"))?;
         let record = MissionRecord {
             mission: num!(4, u64),

@@ -61,11 +61,12 @@
 //! every file of a sweep (per-mission CSV, point checkpoints, shard headers,
 //! summary CSV, information JSON), `merge.rs` puts shards back together.
 
+use crate::estimator::Estimator;
 use crate::mission::{Ending, MissionRecord, fly};
 use crate::run::{PairedSummary, SeriesSummary, compare, summarize_series};
 use crate::svg::{LineChart, Marker, PALETTE, Series, XAxis, fixed};
 use crate::tree_config::Prepared;
-use naps_hypotheses::{Diagnostics, ScoreTerms, Scorer};
+use naps_hypotheses::{Diagnostics, ScoreTerms};
 pub use naps_scenario::fnv1a64;
 use naps_scenario::{Config, MissionSeed, sample_world};
 use rayon::prelude::*;
@@ -294,7 +295,7 @@ pub struct SeriesSpec {
     /// Display name (legend, CSV).
     pub name: String,
     /// The scorer.
-    pub scorer: Scorer,
+    pub scorer: Estimator,
     /// Plot colour.
     pub color: String,
     /// Plot marker.

@@ -291,7 +291,7 @@ impl Sweep {
 fn placeholder() -> MissionRecord {
     MissionRecord {
         mission: 0,
-        scorer: Scorer::Pos,
+        scorer: Estimator::Pos,
         success: false,
         final_distance: 0.0,
         steps: 0,

@@ -214,7 +214,7 @@ impl Sweep {
             if let Some(j) = raw.series[..i].iter().position(|t| t.name == s.name) {
                 return Err(invalid(&key("name"), &Value::from(s.name.as_str()), &format!("repeats series[{j}].name")));
             }
-            let scorer: Scorer =
+            let scorer: Estimator =
                 s.scorer.parse().map_err(|e: String| invalid(&key("scorer"), &Value::from(s.scorer.as_str()), &e))?;
             let marker = match &s.marker {
                 None => [Marker::Triangle { heading: std::f64::consts::FRAC_PI_2 }, Marker::Dot, Marker::Square][i % 3],

@@ -496,6 +496,6 @@ fn fingerprint_is_stable_and_sensitive() {
     assert_eq!(tiny == base(), tiny.fingerprint() == fp);
 }
 
-const GOLDEN_FINGERPRINT: &str = "af5f549b1cd29580";
+const GOLDEN_FINGERPRINT: &str = "8080b2b1c32f26d2";
 
 mod world;

@@ -34,14 +34,17 @@
 //! two scorers flown on the same seed meet the same noise at the same step,
 //! even though their trajectories differ: their outcomes are paired.
 
+mod navigator;
+mod particles;
+
+use crate::estimator::Estimator;
 use crate::tree_config::Prepared;
 use naps_geometry::sensor::observe;
 use naps_geometry::{Footprint, Mat3, Pose2, RangeBearing, Vec2, wrap_angle};
-use naps_hypotheses::{
-    Association, Diagnostics, FeatureOrigin, Hypothesis, HypothesisTree, Scan, ScoreTerms, Scorer, StepReport,
-};
+use naps_hypotheses::{Association, Diagnostics, HypothesisTree, Scan, ScoreTerms, StepReport};
 use naps_scenario::rng::{MissionSeed, Purpose, poisson, standard_normal, uniform01};
 use naps_scenario::{Plan, World, sample_world};
+use navigator::{Judgement, Navigator, StepFailure};
 use serde::Serialize;
 
 /// How a mission ended.
@@ -61,8 +64,8 @@ pub enum Ending {
 pub struct MissionRecord {
     /// Mission index within its run.
     pub mission: u64,
-    /// The scorer.
-    pub scorer: Scorer,
+    /// The estimator (the tree's scorer, or a baseline).
+    pub scorer: Estimator,
     /// The true robot ended within the success radius of the true target.
     pub success: bool,
     /// Final distance from the true robot to the true target, metres.
@@ -268,56 +271,6 @@ fn steer(ml: &Pose2, goal: &Vec2, max_turn: f64, max_step: f64) -> Pose2 {
     Pose2::turn_then_advance(phi, dist.min(max_step))
 }
 
-/// How strictly an association history is judged against the truth.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Judgement {
-    /// Every detection of true feature k matched to a-priori feature k, every
-    /// clutter detection a new feature: the one true history.
-    Exact,
-    /// No detection matched to a feature it did not come from: new features
-    /// are allowed anywhere (a gate may reject a true pairing), and a match
-    /// to a created feature is right when that feature was created from a
-    /// detection of the same source.
-    Consistent,
-}
-
-/// Judges `h`'s association history against the true sources of every
-/// detection, `truth[i] = (step, sources)` for the steps with detections.
-fn judge(h: &Hypothesis, truth: &[(u32, Vec<Option<usize>>)], how: Judgement) -> bool {
-    let source_of = |step: u32, j: usize| -> Option<Option<usize>> {
-        let i = truth.binary_search_by_key(&step, |(s, _)| *s).ok()?;
-        truth[i].1.get(j).copied()
-    };
-    let mut history = h.history();
-    for (step, sources) in truth.iter().rev() {
-        let Some(rec) = history.next() else { return false };
-        if rec.step != *step || rec.associations.len() != sources.len() {
-            return false;
-        }
-        for (a, s) in rec.associations.iter().zip(sources) {
-            let ok = match (a, how) {
-                (Association::New(_), Judgement::Consistent) => true,
-                (Association::New(_), Judgement::Exact) => s.is_none(),
-                (Association::Matched(f), _) => match h.features().get(*f).map(|i| i.origin) {
-                    Some(FeatureOrigin::Prior(k)) => *s == Some(k),
-                    Some(FeatureOrigin::Created { step, measurement }) => {
-                        how == Judgement::Consistent && source_of(step, measurement) == Some(*s)
-                    }
-                    None => false,
-                },
-            };
-            if !ok {
-                return false;
-            }
-        }
-    }
-    history.next().is_none()
-}
-
-fn is_true_history(h: &Hypothesis, truth: &[(u32, Vec<Option<usize>>)]) -> bool {
-    judge(h, truth, Judgement::Exact)
-}
-
 /// What one step of a [`Flight`] did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlightStep {
@@ -335,8 +288,8 @@ pub struct FlightStep {
     pub sources: Vec<Option<usize>>,
     /// Whether the robot was seeking during this step.
     pub seeking: bool,
-    /// What the tree did.
-    pub report: StepReport,
+    /// What the tree did (`None` for a single-hypothesis baseline).
+    pub report: Option<StepReport>,
 }
 
 /// One mission in flight, advanced a step at a time by [`Flight::step`]:
@@ -345,8 +298,8 @@ pub struct Flight<'a> {
     prep: &'a Prepared,
     world: &'a World,
     seed: MissionSeed,
-    scorer: Scorer,
-    tree: HypothesisTree,
+    scorer: Estimator,
+    nav: Navigator,
     streams: Streams,
     truth_pose: Pose2,
     truth: Vec<(u32, Vec<Option<usize>>)>,
@@ -363,24 +316,25 @@ pub struct Flight<'a> {
 }
 
 impl<'a> Flight<'a> {
-    /// A mission on `world` with `scorer`, before its first step.
+    /// A mission on `world` flown by `estimator` (a tree scorer or a
+    /// baseline), before its first step.
     ///
     /// # Errors
-    /// [`crate::ExperimentError`] when the tree cannot be built.
+    /// [`crate::ExperimentError`] when the estimator cannot be built.
     pub fn new(
         prep: &'a Prepared,
         world: &'a World,
         seed: &MissionSeed,
-        scorer: Scorer,
+        estimator: impl Into<Estimator>,
     ) -> Result<Self, crate::ExperimentError> {
-        let tree =
-            HypothesisTree::new(prep.tree_config(scorer), world.nominal_start, &world.initial_cov, &world.prior_map)?;
+        let scorer = estimator.into();
+        let nav = Navigator::new(prep, scorer, world, seed)?;
         Ok(Flight {
             prep,
             world,
             seed: *seed,
             scorer,
-            tree,
+            nav,
             streams: Streams {
                 odometry: seed.stream(Purpose::Odometry),
                 detection: seed.stream(Purpose::Detection),
@@ -402,9 +356,9 @@ impl<'a> Flight<'a> {
         })
     }
 
-    /// The tree.
-    pub fn tree(&self) -> &HypothesisTree {
-        &self.tree
+    /// The tree, when a tree scorer flies (`None` for a baseline).
+    pub fn tree(&self) -> Option<&HypothesisTree> {
+        self.nav.tree()
     }
 
     /// The true robot pose.
@@ -417,9 +371,10 @@ impl<'a> Flight<'a> {
         self.ending
     }
 
-    /// Whether `h`'s association history is the true one so far.
-    pub fn is_true_history(&self, h: &Hypothesis) -> bool {
-        is_true_history(h, &self.truth)
+    /// Rank (0 = ML) of the hypothesis with the true association history so
+    /// far, if one is alive.
+    pub fn true_rank(&self) -> Option<usize> {
+        self.nav.rank_where(&self.truth, Judgement::Exact)
     }
 
     /// One step; `None` once the mission has ended (arrival, budget, or an
@@ -433,11 +388,10 @@ impl<'a> Flight<'a> {
         }
         let cfg = &self.prep.config;
         // 1. Control from the ML hypothesis.
-        let ml = self.tree.ml();
-        let ml_pose = ml.robot();
+        let (ml_pose, _) = self.nav.robot();
         let seeking = self.seeking;
         let (goal, max_step) = if seeking {
-            let Some(t) = ml.feature_position(self.world.target) else {
+            let Some(t) = self.nav.feature_position(self.world.target) else {
                 self.ending = Some(Ending::Budget);
                 return Ok(None);
             };
@@ -478,24 +432,23 @@ impl<'a> Flight<'a> {
             self.survey_steps += 1;
             self.survey_steps_seeing += u32::from(seen > 0);
         }
-        // 4. Tree step.
-        let report = match self.tree.step(&u, &q, &scan) {
+        // 4. Estimator step.
+        let report = match self.nav.step(step, &u, &q, &scan) {
             Ok(report) => report,
-            Err(naps_hypotheses::TreeError::Extinct { .. }) => {
+            Err(StepFailure::Extinct) => {
                 self.ending = Some(Ending::Extinct);
                 return Ok(None);
             }
-            Err(e) => return Err(e.into()),
+            Err(StepFailure::Error(e)) => return Err(e),
         };
         if !scan.measurements.is_empty() {
             self.truth.push((step, sources.clone()));
         }
-        self.max_h = self.max_h.max(self.tree.hypotheses().len());
+        self.max_h = self.max_h.max(self.nav.len());
         // 5. Phase.
         if !self.seeking {
             let target = self.world.target;
-            let sees_target =
-                self.tree.ml().associations_at(step).is_some_and(|a| a.contains(&Association::Matched(target)));
+            let sees_target = self.nav.associations_at(step).is_some_and(|a| a.contains(&Association::Matched(target)));
             self.survey_index += 1;
             if self.survey_index >= self.world.survey.len()
                 || (matches!(cfg.mission.plan, Plan::GreedyIfSeeTarget) && sees_target)
@@ -519,10 +472,9 @@ impl<'a> Flight<'a> {
     /// is the outcome as if the mission ended now, its ending `Budget`).
     pub fn record(&self) -> MissionRecord {
         let cfg = &self.prep.config;
-        let tree = &self.tree;
         let target = self.world.target;
         let final_distance = (self.truth_pose.position() - self.world.true_features[target]).norm();
-        let true_rank = tree.hypotheses().iter().position(|h| is_true_history(h, &self.truth));
+        let true_rank = self.true_rank();
         MissionRecord {
             mission: self.seed.mission,
             scorer: self.scorer,
@@ -532,32 +484,29 @@ impl<'a> Flight<'a> {
             seek_steps: self.seek_steps,
             ending: self.ending.unwrap_or(Ending::Budget),
             max_hypotheses: self.max_h,
-            final_hypotheses: tree.hypotheses().len(),
+            final_hypotheses: self.nav.len(),
             true_hypothesis_survived: true_rank.is_some(),
             true_hypothesis_rank: true_rank,
-            consistent_hypothesis_rank: tree
-                .hypotheses()
-                .iter()
-                .position(|h| judge(h, &self.truth, Judgement::Consistent)),
-            ml_terms: *tree.ml().total(),
+            consistent_hypothesis_rank: self.nav.rank_where(&self.truth, Judgement::Consistent),
+            ml_terms: self.nav.ml_terms(),
             detections: self.survey_detections + self.seek_detections,
             survey_detections: self.survey_detections,
             seek_detections: self.seek_detections,
             survey_steps: self.survey_steps,
             survey_steps_seeing: self.survey_steps_seeing,
-            diagnostics: *tree.diagnostics(),
+            diagnostics: self.nav.diagnostics(),
         }
     }
 
     /// The trace entry of the step just flown.
     fn trace_step(&self, s: &FlightStep) -> TraceStep {
-        let ml = self.tree.ml();
+        let (ml_pose, ml_cov) = self.nav.robot();
         let footprint = s.scan.footprint;
         TraceStep {
             step: s.step,
             true_pose: s.true_pose,
-            ml_pose: ml.robot(),
-            ml_cov: mat3_row_major(&ml.robot_cov()),
+            ml_pose,
+            ml_cov: mat3_row_major(&ml_cov),
             detections: s
                 .scan
                 .measurements
@@ -574,9 +523,9 @@ impl<'a> Flight<'a> {
                 })
                 .collect(),
             seeking: s.seeking,
-            hypotheses: self.tree.hypotheses().len(),
-            ml_associations: ml.associations_at(s.step).map(<[Association]>::to_vec).unwrap_or_default(),
-            true_rank: self.tree.hypotheses().iter().position(|h| is_true_history(h, &self.truth)),
+            hypotheses: self.nav.len(),
+            ml_associations: self.nav.associations_at(s.step).map(<[Association]>::to_vec).unwrap_or_default(),
+            true_rank: self.true_rank(),
         }
     }
 }
@@ -590,7 +539,7 @@ pub fn fly(
     prep: &Prepared,
     world: &World,
     seed: &MissionSeed,
-    scorer: Scorer,
+    scorer: impl Into<Estimator>,
     trace: bool,
 ) -> Result<(MissionRecord, Option<Trace>), crate::ExperimentError> {
     let mut flight = Flight::new(prep, world, seed, scorer)?;
@@ -612,20 +561,7 @@ pub fn fly(
             survey: world.survey.iter().map(|p| [p[0], p[1]]).collect(),
         },
         steps: steps_trace,
-        final_hypotheses: flight
-            .tree
-            .hypotheses()
-            .iter()
-            .enumerate()
-            .map(|(rank, h)| TraceHypothesis {
-                rank,
-                pose: h.robot(),
-                cov: mat3_row_major(&h.robot_cov()),
-                score: h.rank_score(),
-                terms: *h.total(),
-                is_true: flight.is_true_history(h),
-            })
-            .collect(),
+        final_hypotheses: flight.nav.final_hypotheses(&flight.truth, prep.config.estimator.match_weight),
     });
     Ok((record, trace))
 }
@@ -638,7 +574,7 @@ pub fn fly(
 pub fn fly_paired(
     prep: &Prepared,
     seed: &MissionSeed,
-    scorers: &[Scorer],
+    scorers: &[Estimator],
 ) -> Result<Vec<MissionRecord>, crate::ExperimentError> {
     let world = sample_world(&prep.config, seed);
     scorers.iter().map(|&s| fly(prep, &world, seed, s, false).map(|(r, _)| r)).collect()

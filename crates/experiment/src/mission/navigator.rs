@@ -1,0 +1,332 @@
+//! The estimator inside a [`super::Flight`]: what the control loop asks of
+//! it (the ML robot pose, the target's position in the ML map, what the ML
+//! associated this step) and the association history the truth is judged
+//! against — one seam, whichever [`Estimator`] flies.
+
+use super::particles::Particles;
+use super::{TraceHypothesis, mat3_row_major};
+use crate::estimator::Estimator;
+use crate::tree_config::Prepared;
+use naps_baselines::{Baseline, BaselineError, Measurement, Method};
+use naps_ekf::SlamState;
+use naps_geometry::{Mat3, Pose2, Vec2};
+use naps_hypotheses::{
+    Association, Diagnostics, FeatureOrigin, Hypothesis, HypothesisTree, Scan, ScoreTerms, StepReport, TreeError,
+};
+use naps_particle::{ParticleError, ParticleFilter};
+use naps_scenario::World;
+use naps_scenario::rng::{MissionSeed, Purpose};
+
+/// How strictly an association history is judged against the truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Judgement {
+    /// Every detection of true feature k matched to a-priori feature k, every
+    /// clutter detection a new feature: the one true history.
+    Exact,
+    /// No detection matched to a feature it did not come from: new features
+    /// are allowed anywhere (a gate may reject a true pairing), and a match
+    /// to a created feature is right when that feature was created from a
+    /// detection of the same source.
+    Consistent,
+}
+
+/// The true sources of every detection, `(step, sources)` for the steps with
+/// detections, in step order.
+pub(super) type Truth = [(u32, Vec<Option<usize>>)];
+
+/// Judges an association history — `history` newest step first, `origin` the
+/// origin of a feature index — against the truth.
+pub(super) fn judge<'h>(
+    mut history: impl Iterator<Item = (u32, &'h [Association])>,
+    origin: impl Fn(usize) -> Option<FeatureOrigin>,
+    truth: &Truth,
+    how: Judgement,
+) -> bool {
+    let source_of = |step: u32, j: usize| -> Option<Option<usize>> {
+        let i = truth.binary_search_by_key(&step, |(s, _)| *s).ok()?;
+        truth[i].1.get(j).copied()
+    };
+    for (step, sources) in truth.iter().rev() {
+        let Some((rec_step, associations)) = history.next() else { return false };
+        if rec_step != *step || associations.len() != sources.len() {
+            return false;
+        }
+        for (a, s) in associations.iter().zip(sources) {
+            let ok = match (a, how) {
+                (Association::New(_), Judgement::Consistent) => true,
+                (Association::New(_), Judgement::Exact) => s.is_none(),
+                (Association::Matched(f), _) => match origin(*f) {
+                    Some(FeatureOrigin::Prior(k)) => *s == Some(k),
+                    Some(FeatureOrigin::Created { step, measurement }) => {
+                        how == Judgement::Consistent && source_of(step, measurement) == Some(*s)
+                    }
+                    None => false,
+                },
+            };
+            if !ok {
+                return false;
+            }
+        }
+    }
+    history.next().is_none()
+}
+
+/// Judges a tree hypothesis' history.
+fn judge_hypothesis(h: &Hypothesis, truth: &Truth, how: Judgement) -> bool {
+    let history = h.history().map(|r| (r.step, &*r.associations));
+    judge(history, |f| h.features().get(f).map(|i| i.origin), truth, how)
+}
+
+/// One EKF and one association per scan (`naps-baselines`), with the history
+/// the tree would have recorded for it.
+#[derive(Debug, Clone)]
+pub(super) struct Single {
+    baseline: Baseline,
+    state: SlamState,
+    /// Per feature of `state`, where it came from.
+    origins: Vec<FeatureOrigin>,
+    /// Per step with measurements, what each was associated with.
+    history: Vec<(u32, Vec<Association>)>,
+    terms: ScoreTerms,
+    count_created: bool,
+    squared: bool,
+}
+
+impl Single {
+    fn step(&mut self, step: u32, u: &Pose2, q: &Mat3, scan: &Scan) -> Result<(), BaselineError> {
+        let measurements = Measurement::from_footprint(&scan.measurements, scan.footprint.as_ref(), &scan.sweeps)?;
+        let outcome = self.baseline.step(&mut self.state, u, q, &measurements)?;
+        let mut associations = Vec::with_capacity(measurements.len());
+        for (j, (a, &f)) in outcome.assignment.iter().zip(&outcome.features).enumerate() {
+            match a {
+                Some(_) => {
+                    let prior = matches!(self.origins.get(f), Some(FeatureOrigin::Prior(_)));
+                    self.terms.matches += u32::from(prior || self.count_created);
+                    associations.push(Association::Matched(f));
+                }
+                None => {
+                    self.origins.push(FeatureOrigin::Created { step, measurement: j });
+                    associations.push(Association::New(f));
+                }
+            }
+        }
+        let d = outcome.mahalanobis_sq;
+        self.terms.mahalanobis += if self.squared { d } else { 0.5 * d };
+        if !associations.is_empty() {
+            self.history.push((step, associations));
+        }
+        Ok(())
+    }
+}
+
+/// The estimator of a flight.
+#[derive(Debug, Clone)]
+pub(super) enum Navigator {
+    /// The hypothesis tree under one scorer.
+    Tree(Box<HypothesisTree>),
+    /// A single-hypothesis filter.
+    Single(Box<Single>),
+    /// A particle filter.
+    Particle(Box<Particles>),
+}
+
+/// Why a navigator's step failed.
+pub(super) enum StepFailure {
+    /// The estimator cannot go on (every hypothesis failed, or the single
+    /// filter's update failed numerically): the mission ends `Extinct`.
+    Extinct,
+    /// A failure that is a bug or a bad configuration.
+    Error(crate::ExperimentError),
+}
+
+impl Navigator {
+    /// The estimator `estimator` at the mission's believed start.
+    pub(super) fn new(
+        prep: &Prepared,
+        estimator: Estimator,
+        world: &World,
+        seed: &MissionSeed,
+    ) -> Result<Self, crate::ExperimentError> {
+        if let Estimator::Pf | Estimator::PfNaps = estimator {
+            let config = prep.particle_config(estimator == Estimator::PfNaps)?;
+            let filter = ParticleFilter::new(
+                config,
+                world.nominal_start,
+                &world.initial_cov,
+                &world.prior_map,
+                seed.stream(Purpose::Particles),
+            )?;
+            return Ok(Navigator::Particle(Box::new(Particles::new(filter, prep.sector))));
+        }
+        let method = match (estimator.scorer(), estimator) {
+            (Some(scorer), _) => {
+                let tree = HypothesisTree::new(
+                    prep.tree_config(scorer),
+                    world.nominal_start,
+                    &world.initial_cov,
+                    &world.prior_map,
+                )?;
+                return Ok(Navigator::Tree(Box::new(tree)));
+            }
+            (None, Estimator::Nn) => Method::NearestNeighbour,
+            (None, _) => Method::Jcbb(naps_baselines::TieBreak::FirstFound),
+        };
+        let mut state = SlamState::new(world.nominal_start, &world.initial_cov).map_err(TreeError::from)?;
+        for g in &world.prior_map {
+            state.add_prior_feature(g).map_err(TreeError::from)?;
+        }
+        let cfg = &prep.config;
+        Ok(Navigator::Single(Box::new(Single {
+            baseline: prep.baseline(method),
+            state,
+            origins: (0..world.prior_map.len()).map(FeatureOrigin::Prior).collect(),
+            history: Vec::new(),
+            terms: ScoreTerms::default(),
+            count_created: cfg.estimator.count_created_matches,
+            squared: matches!(cfg.estimator.distance, naps_scenario::Distance::Squared),
+        })))
+    }
+
+    /// The tree, if the estimator is one.
+    pub(super) fn tree(&self) -> Option<&HypothesisTree> {
+        match self {
+            Navigator::Tree(t) => Some(t),
+            Navigator::Single(_) | Navigator::Particle(_) => None,
+        }
+    }
+
+    /// One step; the tree's report, or `None` for a single filter.
+    pub(super) fn step(
+        &mut self,
+        step: u32,
+        u: &Pose2,
+        q: &Mat3,
+        scan: &Scan,
+    ) -> Result<Option<StepReport>, StepFailure> {
+        match self {
+            Navigator::Tree(tree) => match tree.step(u, q, scan) {
+                Ok(report) => Ok(Some(report)),
+                Err(TreeError::Extinct { .. }) => Err(StepFailure::Extinct),
+                Err(e) => Err(StepFailure::Error(e.into())),
+            },
+            Navigator::Single(s) => match s.step(step, u, q, scan) {
+                Ok(()) => Ok(None),
+                // A numerical failure of the one filter ends it, as the
+                // failure of every child ends a tree.
+                Err(BaselineError::Ekf(_) | BaselineError::NotPositiveDefinite { .. }) => Err(StepFailure::Extinct),
+                Err(e) => Err(StepFailure::Error(crate::ExperimentError::Baseline(e))),
+            },
+            Navigator::Particle(p) => match p.step(step, u, q, scan) {
+                Ok(()) => Ok(None),
+                Err(ParticleError::Extinct { .. }) => Err(StepFailure::Extinct),
+                Err(e) => Err(StepFailure::Error(crate::ExperimentError::Particle(e))),
+            },
+        }
+    }
+
+    /// The ML robot pose and its covariance.
+    pub(super) fn robot(&self) -> (Pose2, Mat3) {
+        match self {
+            Navigator::Tree(t) => (t.ml().robot(), t.ml().robot_cov()),
+            Navigator::Single(s) => (s.state.robot(), s.state.robot_cov()),
+            Navigator::Particle(p) => p.robot(),
+        }
+    }
+
+    /// The position of a-priori feature `k` in the ML map.
+    pub(super) fn feature_position(&self, k: usize) -> Option<Vec2> {
+        match self {
+            Navigator::Tree(t) => t.ml().feature_position(k),
+            Navigator::Single(s) => s.state.feature(k).ok(),
+            Navigator::Particle(p) => p.feature_position(k),
+        }
+    }
+
+    /// What the ML hypothesis associated at `step` (if it had measurements).
+    pub(super) fn associations_at(&self, step: u32) -> Option<&[Association]> {
+        match self {
+            Navigator::Tree(t) => t.ml().associations_at(step),
+            Navigator::Single(s) => s.history.last().filter(|(k, _)| *k == step).map(|(_, a)| a.as_slice()),
+            Navigator::Particle(p) => p.associations_at(step),
+        }
+    }
+
+    /// Hypotheses alive.
+    pub(super) fn len(&self) -> usize {
+        match self {
+            Navigator::Tree(t) => t.hypotheses().len(),
+            Navigator::Single(_) => 1,
+            Navigator::Particle(p) => p.len(),
+        }
+    }
+
+    /// Rank of the first hypothesis whose history passes `how`.
+    pub(super) fn rank_where(&self, truth: &Truth, how: Judgement) -> Option<usize> {
+        match self {
+            Navigator::Tree(t) => t.hypotheses().iter().position(|h| judge_hypothesis(h, truth, how)),
+            Navigator::Single(s) => {
+                let history = s.history.iter().rev().map(|(k, a)| (*k, a.as_slice()));
+                judge(history, |f| s.origins.get(f).copied(), truth, how).then_some(0)
+            }
+            Navigator::Particle(p) => p.rank_where(truth, how),
+        }
+    }
+
+    /// The ML hypothesis' summed score terms (a single filter: its joint
+    /// distances on the configured scale and its matches; a particle filter:
+    /// the best particle's a-priori matches; no NI term).
+    pub(super) fn ml_terms(&self) -> ScoreTerms {
+        match self {
+            Navigator::Tree(t) => *t.ml().total(),
+            Navigator::Single(s) => s.terms,
+            Navigator::Particle(p) => ScoreTerms { matches: p.prior_matches(), ..ScoreTerms::default() },
+        }
+    }
+
+    /// The hypotheses alive, best first, for a trace (a single filter: its
+    /// one state, scored `−ΣD + λ·ΣN_f`).
+    pub(super) fn final_hypotheses(&self, truth: &Truth, match_weight: f64) -> Vec<TraceHypothesis> {
+        match self {
+            Navigator::Tree(t) => t
+                .hypotheses()
+                .iter()
+                .enumerate()
+                .map(|(rank, h)| TraceHypothesis {
+                    rank,
+                    pose: h.robot(),
+                    cov: mat3_row_major(&h.robot_cov()),
+                    score: h.rank_score(),
+                    terms: *h.total(),
+                    is_true: judge_hypothesis(h, truth, Judgement::Exact),
+                })
+                .collect(),
+            Navigator::Single(s) => vec![TraceHypothesis {
+                rank: 0,
+                pose: s.state.robot(),
+                cov: mat3_row_major(&s.state.robot_cov()),
+                score: s.terms.positive(match_weight),
+                terms: s.terms,
+                is_true: self.rank_where(truth, Judgement::Exact).is_some(),
+            }],
+            Navigator::Particle(p) => {
+                let (pose, cov) = p.robot();
+                vec![TraceHypothesis {
+                    rank: 0,
+                    pose,
+                    cov: mat3_row_major(&cov),
+                    score: 0.0,
+                    terms: self.ml_terms(),
+                    is_true: p.rank_where(truth, Judgement::Exact) == Some(0),
+                }]
+            }
+        }
+    }
+
+    /// The tree's counters (zero for a single filter).
+    pub(super) fn diagnostics(&self) -> Diagnostics {
+        match self {
+            Navigator::Tree(t) => *t.diagnostics(),
+            Navigator::Single(_) | Navigator::Particle(_) => Diagnostics::default(),
+        }
+    }
+}

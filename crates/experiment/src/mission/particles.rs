@@ -1,0 +1,144 @@
+//! The particle filter inside a flight (`naps-particle`), with the
+//! association history of every particle kept the way the tree keeps a
+//! hypothesis': a persistent list that resampled children share.
+
+use super::navigator::{Judgement, Truth, judge};
+use naps_geometry::{Footprint, Mat3, Pose2, Sector, Vec2};
+use naps_hypotheses::{Association, FeatureOrigin, Scan};
+use naps_particle::{ParticleError, ParticleFilter, ParticleScan};
+use std::sync::Arc;
+
+/// One step of a particle's association history.
+#[derive(Debug)]
+struct Node {
+    step: u32,
+    associations: Vec<Association>,
+    parent: Option<Arc<Node>>,
+}
+
+fn chain(node: &Option<Arc<Node>>) -> impl Iterator<Item = &Node> {
+    std::iter::successors(node.as_deref(), |n| n.parent.as_deref())
+}
+
+/// The filter, the sector of a one-sweep scan, and each particle's history.
+#[derive(Debug, Clone)]
+pub(super) struct Particles {
+    filter: ParticleFilter,
+    sector: Sector,
+    histories: Vec<Option<Arc<Node>>>,
+}
+
+impl Particles {
+    pub(super) fn new(filter: ParticleFilter, sector: Sector) -> Self {
+        let histories = vec![None; filter.len()];
+        Particles { filter, sector, histories }
+    }
+
+    /// One filter step; each particle's history follows its parent.
+    pub(super) fn step(&mut self, step: u32, u: &Pose2, q: &Mat3, scan: &Scan) -> Result<(), ParticleError> {
+        let footprint = scan.footprint.unwrap_or_else(|| Footprint::single(self.sector));
+        let pscan = ParticleScan::from_sweeps(&scan.measurements, footprint, &scan.sweeps)?;
+        self.filter.step(u, q, &pscan)?;
+        let parents = self.filter.parents().to_vec();
+        let previous = std::mem::take(&mut self.histories);
+        self.histories = (0..self.filter.len())
+            .map(|i| {
+                let parent = parents.get(i).and_then(|&p| previous.get(p).cloned()).flatten();
+                if scan.measurements.is_empty() {
+                    return parent;
+                }
+                // Features a particle creates are appended in measurement order.
+                let mut next = self.filter.particle(i).map_or(0, |p| p.features().len());
+                let matched = self.filter.matched_at_last_step(i);
+                next -= matched.iter().filter(|m| m.is_none()).count();
+                let associations = matched
+                    .iter()
+                    .map(|m| match m {
+                        Some(f) => Association::Matched(*f),
+                        None => {
+                            next += 1;
+                            Association::New(next - 1)
+                        }
+                    })
+                    .collect();
+                Some(Arc::new(Node { step, associations, parent }))
+            })
+            .collect();
+        Ok(())
+    }
+
+    /// The best particle (highest weight).
+    fn best(&self) -> usize {
+        self.filter.best()
+    }
+
+    /// The best particle's pose, and the weighted covariance of the particle
+    /// poses about it (the cloud's spread, for a trace).
+    pub(super) fn robot(&self) -> (Pose2, Mat3) {
+        let best = self.filter.robot(self.best());
+        let mut cov = Mat3::zeros();
+        for (i, w) in self.filter.weights().iter().enumerate() {
+            let p = self.filter.robot(i);
+            let d =
+                naps_geometry::Vec3::new(p.x - best.x, p.y - best.y, naps_geometry::wrap_angle(p.theta - best.theta));
+            cov += d * d.transpose() * *w;
+        }
+        (best, cov)
+    }
+
+    /// A-priori feature `k` in the best particle's map.
+    pub(super) fn feature_position(&self, k: usize) -> Option<Vec2> {
+        self.filter.feature_position(self.best(), k)
+    }
+
+    /// What the best particle associated at `step`.
+    pub(super) fn associations_at(&self, step: u32) -> Option<&[Association]> {
+        self.histories
+            .get(self.best())
+            .and_then(|h| h.as_deref())
+            .filter(|n| n.step == step)
+            .map(|n| n.associations.as_slice())
+    }
+
+    /// Particles alive.
+    pub(super) fn len(&self) -> usize {
+        self.filter.len()
+    }
+
+    /// Particles ranked by weight (best first, ties by index).
+    fn ranked(&self) -> Vec<usize> {
+        let w = self.filter.weights();
+        let mut order: Vec<usize> = (0..w.len()).collect();
+        order.sort_by(|&a, &b| w[b].total_cmp(&w[a]).then(a.cmp(&b)));
+        order
+    }
+
+    /// Rank (by weight) of the first particle whose history passes `how`.
+    pub(super) fn rank_where(&self, truth: &Truth, how: Judgement) -> Option<usize> {
+        let n_prior = self.filter.n_prior();
+        self.ranked().iter().position(|&i| {
+            let history = &self.histories[i];
+            let origin = |f: usize| -> Option<FeatureOrigin> {
+                if f < n_prior {
+                    return Some(FeatureOrigin::Prior(f));
+                }
+                chain(history).find_map(|n| {
+                    let j = n.associations.iter().position(|a| *a == Association::New(f))?;
+                    Some(FeatureOrigin::Created { step: n.step, measurement: j })
+                })
+            };
+            judge(chain(history).map(|n| (n.step, n.associations.as_slice())), origin, truth, how)
+        })
+    }
+
+    /// Matches to a-priori features along the best particle's history.
+    pub(super) fn prior_matches(&self) -> u32 {
+        let n_prior = self.filter.n_prior();
+        let history = self.histories.get(self.best()).cloned().flatten();
+        let count = chain(&history)
+            .flat_map(|n| n.associations.iter())
+            .filter(|a| matches!(a, Association::Matched(f) if *f < n_prior))
+            .count();
+        u32::try_from(count).unwrap_or(u32::MAX)
+    }
+}
