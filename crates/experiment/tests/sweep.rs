@@ -402,3 +402,24 @@ fn csv_columns_are_documented() {
         assert!(doc.contains(&format!("| `{column}` |")), "docs/OUTPUT.md does not document the column `{column}`");
     }
 }
+
+#[test]
+fn a_sweep_series_can_be_any_estimator() {
+    // The baselines are series like the tree's scorers: paired with the
+    // reference on the same missions, and through the CSV round trip.
+    let text = TINY.replacen("scorer = \"naps\"", "scorer = \"jcbb\"", 1).replacen(
+        "[[series]]\nname = \"POS\"",
+        "[[series]]\nname = \"PF\"\nscorer = \"pf\"\noverrides = { estimator.particles = 20 }\n\n[[series]]\nname = \"POS\"",
+        1,
+    );
+    let s = Sweep::from_toml_str(&text, "estimators", "estimators.toml").unwrap();
+    let rows = s.run_point(0, &[0, 1], &|_| {}).unwrap();
+    let names: Vec<_> = rows.iter().map(|r| r.record.scorer).collect();
+    assert_eq!(names, [Estimator::Pf, Estimator::Pf, Estimator::Pos, Estimator::Pos, Estimator::Jcbb, Estimator::Jcbb]);
+    assert_eq!(parse_missions_csv(&missions_csv(&rows).unwrap(), "e").unwrap(), rows);
+    assert!(rows.iter().filter(|r| r.record.scorer == Estimator::Pf).all(|r| r.record.max_hypotheses == 20));
+    let msg = Sweep::from_toml_str(&TINY.replacen("scorer = \"naps\"", "scorer = \"fastslam\"", 1), "bad", "bad.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("series[1].scorer") && msg.contains("fastslam") && msg.contains("pf_naps"), "{msg}");
+}

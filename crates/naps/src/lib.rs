@@ -7,19 +7,26 @@
 //! `naps::negative_info` the probability `P_f` that a feature lies in the
 //! footprint; `naps::hypotheses` the hypothesis tree and its POS, NAPS and
 //! UMS scorers; `naps::scenario` configurations, worlds and seeded random
-//! streams; `naps::experiment` the mission loop, paired runs, sweeps and
-//! pictures. docs/ARCHITECTURE.md maps each to its invariants, docs/MODEL.md
+//! streams; `naps::baselines` the single-hypothesis associators a user
+//! would pick instead (nearest neighbour, JCBB); `naps::particle` a
+//! particle filter with and without negative information;
+//! `naps::mrclam` the UTIAS MRCLAM recorded data (reader, leak guard,
+//! calibration); `naps::experiment` the mission loop for every estimator,
+//! paired runs, sweeps and pictures. docs/ARCHITECTURE.md maps each to its invariants, docs/MODEL.md
 //! gives the equations.
 //!
 //! Re-exports only: the `naps` command line is its own package, `naps-cli`
 //! (crates/cli), so depending on this crate compiles no argument parser,
 //! progress bar, signal handler or allocator.
 
+pub use naps_baselines as baselines;
 pub use naps_ekf as ekf;
 pub use naps_experiment as experiment;
 pub use naps_geometry as geometry;
 pub use naps_hypotheses as hypotheses;
+pub use naps_mrclam as mrclam;
 pub use naps_negative_info as negative_info;
+pub use naps_particle as particle;
 pub use naps_scenario as scenario;
 
 /// The README's example, compiled and run as a doctest.
