@@ -18,6 +18,7 @@
 #   NAPS     the naps binary (default target/release/naps; build it first:
 #            cargo build --release -p naps-cli)
 #   MISSIONS missions per point and series (default: each file's thesis n)
+#   QUICK    1: each file's quick n (`naps sweep --quick`) instead of its thesis n
 #
 #SBATCH --job-name=naps-sweep
 #SBATCH --cpus-per-task=4
@@ -42,6 +43,8 @@ export RAYON_NUM_THREADS=${SLURM_CPUS_PER_TASK:-1}
 missions=()
 if [[ -n "${MISSIONS:-}" ]]; then
     missions=(--missions "$MISSIONS")
+elif [[ "${QUICK:-}" == 1 ]]; then
+    missions=(--quick)
 fi
 for figure in $FIGURES; do
     echo "$(date -u +%FT%TZ) shard $K/$SHARDS: $figure"
