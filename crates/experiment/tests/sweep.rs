@@ -180,7 +180,7 @@ fn validation_errors_name_file_key_and_value() {
         ("n = 6", "n = 0", &["bad.toml: n = 0: must be >= 1"]),
         ("quick_n = 2", "quick_n = 0", &["quick_n = 0"]),
         ("error_bars = 2.0", "error_bars = 0.0", &["error_bars = 0"]),
-        ("scorer = \"pos\"", "scorer = \"best\"", &["series[0].scorer = \"best\"", "unknown scorer 'best'"]),
+        ("scorer = \"pos\"", "scorer = \"best\"", &["series[0].scorer = \"best\"", "unknown estimator 'best'"]),
         ("reference = \"POS\"", "reference = \"JCBB\"", &["reference = \"JCBB\"", "names no series"]),
         (
             "overrides = { negative_info.prior_visibility = \"$x\" }",
