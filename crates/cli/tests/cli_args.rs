@@ -95,7 +95,10 @@ fn lists_are_one_comma_separated_value_and_negative_numbers_are_named() {
     assert!(o.status.success(), "{}", stderr(&o));
     let json: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(json["series"].as_array().map(Vec::len), Some(2));
-    refused(&["run", "--scorers", "pos,bogus"], &["'bogus'", "--scorers", "expected one of pos, naps, ums, nn, jcbb, pf, pf_naps"]);
+    refused(
+        &["run", "--scorers", "pos,bogus"],
+        &["'bogus'", "--scorers", "expected one of pos, naps, ums, nn, jcbb, pf, pf_naps"],
+    );
     refused(&["run", "--missions", "-5"], &["'-5'", "--missions"]);
     refused(&["mission", "--seed", "-1"], &["'-1'", "--seed"]);
     refused(&["sweep", "f.toml", "--points", "1,a"], &["'a'", "--points"]);
