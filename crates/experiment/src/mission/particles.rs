@@ -48,9 +48,9 @@ impl Particles {
                     return parent;
                 }
                 // Features a particle creates are appended in measurement order.
-                let mut next = self.filter.particle(i).map_or(0, |p| p.features().len());
                 let matched = self.filter.matched_at_last_step(i);
-                next -= matched.iter().filter(|m| m.is_none()).count();
+                let created = matched.iter().filter(|m| m.is_none()).count();
+                let mut next = self.filter.particle(i).map_or(0, |p| p.features().len()).saturating_sub(created);
                 let associations = matched
                     .iter()
                     .map(|m| match m {
