@@ -11,19 +11,12 @@ use naps_geometry::sensor::{self, RangeBearing};
 use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, Vec2};
 use naps_particle::feature;
 use proptest::prelude::*;
-use proptest::test_runner::{Config as ProptestConfig, RngSeed};
+use proptest::test_runner::Config as ProptestConfig;
 
-fn env_or(name: &str, default: u64) -> u64 {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
+mod support;
 
 fn config(cases: u64) -> ProptestConfig {
-    ProptestConfig {
-        cases: env_or("PROPTEST_CASES", cases) as u32,
-        rng_seed: RngSeed::Fixed(env_or("PROPTEST_RNG_SEED", 2002)),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
+    support::config(cases, 2002)
 }
 
 /// A covariance `A Aᵀ + ε I` from four entries.

@@ -6,19 +6,12 @@
 
 use naps_particle::{effective_sample_size, systematic_resample};
 use proptest::prelude::*;
-use proptest::test_runner::{Config as ProptestConfig, RngSeed};
+use proptest::test_runner::Config as ProptestConfig;
 
-fn env_or(name: &str, default: u64) -> u64 {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
+mod support;
 
 fn config(cases: u64) -> ProptestConfig {
-    ProptestConfig {
-        cases: env_or("PROPTEST_CASES", cases) as u32,
-        rng_seed: RngSeed::Fixed(env_or("PROPTEST_RNG_SEED", 2003)),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
+    support::config(cases, 2003)
 }
 
 fn normalised(raw: &[f64]) -> Vec<f64> {

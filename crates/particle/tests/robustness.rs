@@ -9,21 +9,14 @@ use naps_geometry::{Footprint, Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Secto
 use naps_negative_info::MonteCarlo;
 use naps_particle::{MeasurementNoise, NegativeInfo, ParticleConfig, ParticleError, ParticleFilter, ParticleScan};
 use proptest::prelude::*;
-use proptest::test_runner::{Config as ProptestConfig, RngSeed};
+use proptest::test_runner::Config as ProptestConfig;
 use rand_pcg::Pcg64;
 use std::sync::Arc;
 
-fn env_or(name: &str, default: u64) -> u64 {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
+mod support;
 
 fn config(cases: u64) -> ProptestConfig {
-    ProptestConfig {
-        cases: env_or("PROPTEST_CASES", cases) as u32,
-        rng_seed: RngSeed::Fixed(env_or("PROPTEST_RNG_SEED", 2004)),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
+    support::config(cases, 2004)
 }
 
 fn scale() -> impl Strategy<Value = f64> {
