@@ -4,7 +4,8 @@
 use crate::innovations::check_pairings;
 use crate::{BaselineError, Compatibility, Innovations, JcbbConfig, SearchStats, TieBreak, jcbb, nearest_neighbour};
 use naps_ekf::{EkfError, JointInnovation, Pairing, PredictedMeasurement, SlamState};
-use naps_geometry::{Footprint, Mat2, Mat3, Pose2, RangeBearing};
+pub use naps_geometry::MeasurementNoise;
+use naps_geometry::{Footprint, Mat3, Pose2, RangeBearing};
 
 fn check_finite(what: &'static str, values: &[f64]) -> Result<(), BaselineError> {
     match values.iter().find(|v| !v.is_finite()) {
@@ -80,49 +81,19 @@ impl Measurement {
     }
 }
 
-/// The measurement noise: `R`, with the range variance growing with range as
-/// the tree's `TreeConfig::noise_at` grows it, `σ_r(ρ)² = R_rr + (c·ρ)²`.
-/// For gating, `ρ` is the distance from the sensor to the feature's mean;
-/// for a new feature, the measured range.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MeasurementNoise {
-    /// `R` at range 0.
-    pub r: Mat2,
-    /// `c`, metres of range σ per metre of range (0: constant `R`).
-    pub range_per_metre: f64,
-}
-
-impl MeasurementNoise {
-    /// A constant `R`.
-    #[inline]
-    pub const fn constant(r: Mat2) -> Self {
-        MeasurementNoise { r, range_per_metre: 0.0 }
+/// Checks the measurement noise ([`MeasurementNoise`], `naps_geometry`'s):
+/// finite, `R` exactly symmetric, `c` finite.
+fn check_noise(noise: &MeasurementNoise) -> Result<(), BaselineError> {
+    check_finite("measurement noise", noise.r.as_slice())?;
+    check_finite("measurement noise growth", &[noise.range_per_metre])?;
+    if noise.r[(0, 1)] != noise.r[(1, 0)] {
+        return Err(BaselineError::Invalid {
+            what: "measurement noise asymmetry",
+            value: noise.r[(0, 1)] - noise.r[(1, 0)],
+            rule: "must be symmetric",
+        });
     }
-
-    /// `R` at range `range`.
-    #[inline]
-    pub fn at(&self, range: f64) -> Mat2 {
-        let c = self.range_per_metre;
-        if c == 0.0 {
-            return self.r;
-        }
-        let mut r = self.r;
-        r[(0, 0)] += (c * range) * (c * range);
-        r
-    }
-
-    fn check(&self) -> Result<(), BaselineError> {
-        check_finite("measurement noise", self.r.as_slice())?;
-        check_finite("measurement noise growth", &[self.range_per_metre])?;
-        if self.r[(0, 1)] != self.r[(1, 0)] {
-            return Err(BaselineError::Invalid {
-                what: "measurement noise asymmetry",
-                value: self.r[(0, 1)] - self.r[(1, 0)],
-                rule: "must be symmetric",
-            });
-        }
-        Ok(())
-    }
+    Ok(())
 }
 
 /// The innovations of a scan against a `SlamState`: for each distinct sensor
@@ -147,7 +118,7 @@ impl<'a> StatePrediction<'a> {
     /// [`BaselineError::NonFinite`] for a non-finite measurement, mount or
     /// noise; [`BaselineError::Invalid`] for an asymmetric `R`.
     pub fn new(state: &'a SlamState, scan: &'a [Measurement], noise: &MeasurementNoise) -> Result<Self, BaselineError> {
-        noise.check()?;
+        check_noise(noise)?;
         let mut mounts: Vec<Pose2> = Vec::new();
         let mut site = Vec::with_capacity(scan.len());
         for m in scan {

@@ -17,9 +17,11 @@ noise, detections and measurement noise for each, so the NAPS − POS difference
 comparison (interval from the paired standard error; McNemar's exact test).
 
 Estimators: the hypothesis tree under a scorer — pos (positive-only), naps (positive and negative
-information), ums (Unseen Match Scale) — or a single-hypothesis EKF a user would pick instead:
-nn (greedy nearest neighbour), jcbb (joint compatibility branch and bound). Each is compared with
-POS; the baselines also with NAPS. Time per mission is measured per estimator (wall clock of its
+information), ums (Unseen Match Scale) — or an estimator a user would pick instead: the
+single-hypothesis EKFs nn (greedy nearest neighbour) and jcbb (joint compatibility branch and
+bound), and the Rao-Blackwellised particle filters pf (no explicit negative information) and
+pf_naps (with the factor Π(1 − v̂·P_f) in each particle's weight; `estimator.particles` sets the
+count). Each is compared with POS; the others also with NAPS. Time per mission is measured per estimator (wall clock of its
 own pass over the missions, times the threads, over the missions).
 
 Results are the same bytes for any thread count (RAYON_NUM_THREADS) and any machine.
@@ -28,6 +30,7 @@ Examples:
   naps run                                  # baseline, default missions, all three scorers
   naps run --missions 5000 --scorers pos,naps --json > baseline.json
   naps run --missions 200 --scorers nn,jcbb,pos,naps
+  naps run --missions 100 --scorers pos,pf,pf_naps
   naps run --config my.toml --ni grid")]
 // Negative numbers reach the value parser, which names the flag and the value.
 #[command(allow_negative_numbers = true)]
@@ -44,7 +47,7 @@ pub(crate) struct Args {
     /// Index of the first mission (to continue or split a run).
     #[arg(long, default_value_t = 0)]
     first: u64,
-    /// Comma-separated estimators: pos, naps, ums (the tree), nn, jcbb (single-hypothesis).
+    /// Comma-separated estimators: pos, naps, ums (the tree), nn, jcbb (single-hypothesis), pf, pf_naps (particle filters).
     #[arg(long, value_delimiter = ',', default_value = "pos,naps,ums", value_parser = parse_scorer)]
     scorers: Vec<Estimator>,
     /// Override the negative-information method of the configuration.
@@ -75,7 +78,7 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         }
     }
     if scorers.is_empty() {
-        return Err(Failure::config("--scorers is empty: name at least one of pos, naps, ums, nn, jcbb"));
+        return Err(Failure::config("--scorers is empty: name at least one of pos, naps, ums, nn, jcbb, pf, pf_naps"));
     }
     let prep = Prepared::new(config).map_err(Failure::config)?;
     let plan = RunPlan { seed: args.seed, first: args.first, count: args.missions, scorers };

@@ -63,7 +63,7 @@ pub use gaussian::{
     bhattacharyya_distance_pose, chi2_quantile,
 };
 pub use pose::{Pose2, pose_difference, wrap_angle};
-pub use sensor::{RangeBearing, Sector};
+pub use sensor::{MeasurementNoise, RangeBearing, Sector};
 
 /// 2-vector (a point or a displacement in the plane, metres).
 pub type Vec2 = nalgebra::Vector2<f64>;

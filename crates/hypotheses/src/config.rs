@@ -1,6 +1,6 @@
 //! The tree's configuration: which scorer, the gates, the pruning, the NI method.
 
-use naps_geometry::{Mat2, Sector, Vec2};
+use naps_geometry::{Mat2, MeasurementNoise, Sector, Vec2};
 use naps_negative_info::FootprintProbability;
 use naps_negative_info::exact::Exact;
 use naps_negative_info::monte_carlo::MonteCarlo;
@@ -56,13 +56,7 @@ impl TreeConfig {
     /// `R` for a measurement at `range` metres (see [`TreeConfig::range_noise_per_metre`]).
     #[inline]
     pub fn noise_at(&self, range: f64) -> Mat2 {
-        let c = self.range_noise_per_metre;
-        if c == 0.0 {
-            return self.measurement_noise;
-        }
-        let mut r = self.measurement_noise;
-        r[(0, 0)] += (c * range) * (c * range);
-        r
+        MeasurementNoise { r: self.measurement_noise, range_per_metre: self.range_noise_per_metre }.at(range)
     }
 }
 

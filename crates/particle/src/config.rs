@@ -2,82 +2,50 @@
 //! resampling threshold and the negative-information model.
 
 use crate::ParticleError;
-use naps_geometry::Mat2;
+pub use naps_geometry::MeasurementNoise;
 use naps_negative_info::FootprintProbability;
 use std::fmt;
 use std::sync::Arc;
 
-/// The measurement noise: `R`, the range variance growing with range,
-/// `σ_r(ρ)² = R_rr + (c·ρ)²` (as `naps_baselines::MeasurementNoise` and the
-/// tree's `TreeConfig::noise_at`). For gating, `ρ` is the distance from the
-/// sensor to the feature's mean; for a new feature, the measured range.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MeasurementNoise {
-    /// `R` at range 0: the covariance of `(range, bearing)`, m², rad².
-    pub r: Mat2,
-    /// `c`, metres of range σ per metre of range (0: constant `R`).
-    pub range_per_metre: f64,
-}
-
-impl MeasurementNoise {
-    /// A constant `R`.
-    #[inline]
-    pub const fn constant(r: Mat2) -> Self {
-        MeasurementNoise { r, range_per_metre: 0.0 }
+/// Checks the measurement noise ([`MeasurementNoise`], `naps_geometry`'s):
+/// `R` finite, exactly symmetric, positive semi-definite (non-negative
+/// variances and determinant, to rounding); `c` finite and non-negative.
+///
+/// # Errors
+/// [`ParticleError::NonFinite`], [`ParticleError::Invalid`] naming the entry.
+pub(crate) fn validate_noise(noise: &MeasurementNoise) -> Result<(), ParticleError> {
+    if let Some(&value) = noise.r.iter().find(|v| !v.is_finite()) {
+        return Err(ParticleError::NonFinite { what: "noise.r", value });
     }
-
-    /// `R` at range `range`.
-    #[inline]
-    pub fn at(&self, range: f64) -> Mat2 {
-        let c = self.range_per_metre;
-        if c == 0.0 {
-            return self.r;
-        }
-        let mut r = self.r;
-        r[(0, 0)] += (c * range) * (c * range);
-        r
+    let (a, b, c) = (noise.r[(0, 0)], noise.r[(0, 1)], noise.r[(1, 1)]);
+    if b != noise.r[(1, 0)] {
+        return Err(ParticleError::Invalid {
+            what: "noise.r asymmetry (r[0][1] − r[1][0])",
+            value: b - noise.r[(1, 0)],
+            rule: "must be 0 (R symmetric)",
+        });
     }
-
-    /// Checks `R`: finite, exactly symmetric, positive semi-definite
-    /// (non-negative variances and determinant, to rounding); `c` finite and
-    /// non-negative.
-    ///
-    /// # Errors
-    /// [`ParticleError::NonFinite`], [`ParticleError::Invalid`] naming the entry.
-    pub fn validate(&self) -> Result<(), ParticleError> {
-        if let Some(&value) = self.r.iter().find(|v| !v.is_finite()) {
-            return Err(ParticleError::NonFinite { what: "noise.r", value });
+    for (what, v) in [("noise.r[0][0]", a), ("noise.r[1][1]", c)] {
+        if v < 0.0 {
+            return Err(ParticleError::Invalid { what, value: v, rule: "a variance must be ≥ 0" });
         }
-        let (a, b, c) = (self.r[(0, 0)], self.r[(0, 1)], self.r[(1, 1)]);
-        if b != self.r[(1, 0)] {
-            return Err(ParticleError::Invalid {
-                what: "noise.r asymmetry (r[0][1] − r[1][0])",
-                value: b - self.r[(1, 0)],
-                rule: "must be 0 (R symmetric)",
-            });
-        }
-        for (what, v) in [("noise.r[0][0]", a), ("noise.r[1][1]", c)] {
-            if v < 0.0 {
-                return Err(ParticleError::Invalid { what, value: v, rule: "a variance must be ≥ 0" });
-            }
-        }
-        let det = a * c - b * b;
-        if det < -1e-12 * (a * c).max(f64::MIN_POSITIVE) {
-            return Err(ParticleError::Invalid {
-                what: "noise.r determinant",
-                value: det,
-                rule: "must be ≥ 0 (R positive semi-definite)",
-            });
-        }
-        let g = self.range_per_metre;
-        if !g.is_finite() {
-            return Err(ParticleError::NonFinite { what: "noise.range_per_metre", value: g });
-        }
-        if g < 0.0 {
-            return Err(ParticleError::Invalid { what: "noise.range_per_metre", value: g, rule: "must be ≥ 0" });
-        }
-        Ok(())
     }
+    let det = a * c - b * b;
+    if det < -1e-12 * (a * c).max(f64::MIN_POSITIVE) {
+        return Err(ParticleError::Invalid {
+            what: "noise.r determinant",
+            value: det,
+            rule: "must be ≥ 0 (R positive semi-definite)",
+        });
+    }
+    let g = noise.range_per_metre;
+    if !g.is_finite() {
+        return Err(ParticleError::NonFinite { what: "noise.range_per_metre", value: g });
+    }
+    if g < 0.0 {
+        return Err(ParticleError::Invalid { what: "noise.range_per_metre", value: g, rule: "must be ≥ 0" });
+    }
+    Ok(())
 }
 
 /// Whether the weights see the explicit negative information of the scan.
@@ -165,7 +133,7 @@ impl ParticleConfig {
         if !(p > 0.0 && p < 1.0) {
             return Err(ParticleError::Invalid { what: "gate_probability", value: p, rule: "must be within (0, 1)" });
         }
-        self.noise.validate()?;
+        validate_noise(&self.noise)?;
         let r = self.resample_below;
         if !(0.0..=1.0).contains(&r) {
             return Err(ParticleError::Invalid { what: "resample_below", value: r, rule: "must be within [0, 1]" });
