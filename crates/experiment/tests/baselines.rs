@@ -137,3 +137,43 @@ fn particle_filters_are_paired_deterministic_and_refuse_the_grid() {
     assert!(err.contains("grid") && err.contains("monte_carlo"), "{err}");
     assert!(fly(&grid, &world, &seed, Estimator::Pf, false).is_ok(), "the plain filter needs no P_f");
 }
+
+/// The particle diagnostics count what the filter did: one entry per flown
+/// step, a resampling only where the rule allows one (never with threshold
+/// 0; at least as often with threshold 1 as with ½), and
+/// `ESS / N` within `(0, 1]` with the minimum below the mean.
+#[test]
+fn particle_diagnostics_count_steps_and_resamplings() {
+    let fly_with = |below: f64, estimator: Estimator| {
+        let config = Config::baseline()
+            .with_override("estimator.particles", Value::Integer(40))
+            .unwrap()
+            .with_override("estimator.particle_resample_below", Value::Float(below))
+            .unwrap();
+        let prep = Prepared::new(config).unwrap();
+        let seed = MissionSeed { master: 5, mission: 2 };
+        let world = sample_world(&prep.config, &seed);
+        let mut flight = Flight::new(&prep, &world, &seed, estimator).unwrap();
+        let mut steps = 0u32;
+        while flight.step().unwrap().is_some() {
+            steps += 1;
+        }
+        (steps, flight.particle_diagnostics().unwrap())
+    };
+    for estimator in [Estimator::Pf, Estimator::PfNaps] {
+        let (steps, never) = fly_with(0.0, estimator);
+        assert_eq!(never.steps, steps, "{estimator}");
+        assert_eq!(never.resamplings, 0, "{estimator}: threshold 0 never resamples");
+        let (steps, usual) = fly_with(0.5, estimator);
+        assert_eq!(usual.steps, steps);
+        assert!(usual.resamplings > 0 && usual.resamplings <= usual.steps, "{estimator}: {usual:?}");
+        assert!(usual.min_ess_fraction > 0.0 && usual.min_ess_fraction <= usual.mean_ess_fraction);
+        assert!(usual.mean_ess_fraction <= 1.0 + 1e-12, "{usual:?}");
+        let (_, always) = fly_with(1.0, estimator);
+        assert!(always.resamplings >= usual.resamplings, "{estimator}: {always:?} against {usual:?}");
+    }
+    let prep = baseline();
+    let seed = MissionSeed { master: 5, mission: 2 };
+    let world = sample_world(&prep.config, &seed);
+    assert!(Flight::new(&prep, &world, &seed, Estimator::Pos).unwrap().particle_diagnostics().is_none());
+}

@@ -37,6 +37,8 @@
 mod navigator;
 mod particles;
 
+pub use particles::ParticleDiagnostics;
+
 use crate::estimator::Estimator;
 use crate::tree_config::Prepared;
 use naps_geometry::sensor::observe;
@@ -375,6 +377,12 @@ impl<'a> Flight<'a> {
     /// far, if one is alive.
     pub fn true_rank(&self) -> Option<usize> {
         self.nav.rank_where(&self.truth, Judgement::Exact)
+    }
+
+    /// The particle filter's resampling and weight-spread counters so far
+    /// (`None` for the tree and the single-hypothesis estimators).
+    pub fn particle_diagnostics(&self) -> Option<ParticleDiagnostics> {
+        self.nav.particle_diagnostics()
     }
 
     /// One step; `None` once the mission has ended (arrival, budget, or an

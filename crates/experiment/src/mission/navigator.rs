@@ -323,6 +323,13 @@ impl Navigator {
     }
 
     /// The tree's counters (zero for a single filter).
+    pub(super) fn particle_diagnostics(&self) -> Option<super::ParticleDiagnostics> {
+        match self {
+            Navigator::Particle(p) => Some(p.diagnostics()),
+            Navigator::Tree(_) | Navigator::Single(_) => None,
+        }
+    }
+
     pub(super) fn diagnostics(&self) -> Diagnostics {
         match self {
             Navigator::Tree(t) => *t.diagnostics(),

@@ -20,25 +20,62 @@ fn chain(node: &Option<Arc<Node>>) -> impl Iterator<Item = &Node> {
     std::iter::successors(node.as_deref(), |n| n.parent.as_deref())
 }
 
-/// The filter, the sector of a one-sweep scan, and each particle's history.
+/// What the particle filter did over a flight: how often it resampled and how
+/// spread its weights were (the effective sample size before each step's
+/// resampling decision, as a fraction of the particle count).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ParticleDiagnostics {
+    /// Filter steps flown.
+    pub steps: u32,
+    /// Steps that resampled.
+    pub resamplings: u32,
+    /// Mean of `ESS / N` over the steps.
+    pub mean_ess_fraction: f64,
+    /// Smallest `ESS / N` of any step.
+    pub min_ess_fraction: f64,
+    /// Particle updates that failed numerically (their weight became 0).
+    pub failed_particles: u64,
+}
+
+/// The filter, the sector of a one-sweep scan, each particle's history, and
+/// the running diagnostics.
 #[derive(Debug, Clone)]
 pub(super) struct Particles {
     filter: ParticleFilter,
     sector: Sector,
     histories: Vec<Option<Arc<Node>>>,
+    diagnostics: ParticleDiagnostics,
+    ess_sum: f64,
 }
 
 impl Particles {
     pub(super) fn new(filter: ParticleFilter, sector: Sector) -> Self {
         let histories = vec![None; filter.len()];
-        Particles { filter, sector, histories }
+        let diagnostics = ParticleDiagnostics { min_ess_fraction: 1.0, ..ParticleDiagnostics::default() };
+        Particles { filter, sector, histories, diagnostics, ess_sum: 0.0 }
+    }
+
+    /// The diagnostics so far.
+    pub(super) fn diagnostics(&self) -> ParticleDiagnostics {
+        let d = self.diagnostics;
+        ParticleDiagnostics {
+            mean_ess_fraction: if d.steps == 0 { 1.0 } else { self.ess_sum / f64::from(d.steps) },
+            ..d
+        }
     }
 
     /// One filter step; each particle's history follows its parent.
     pub(super) fn step(&mut self, step: u32, u: &Pose2, q: &Mat3, scan: &Scan) -> Result<(), ParticleError> {
         let footprint = scan.footprint.unwrap_or_else(|| Footprint::single(self.sector));
         let pscan = ParticleScan::from_sweeps(&scan.measurements, footprint, &scan.sweeps)?;
-        self.filter.step(u, q, &pscan)?;
+        let report = self.filter.step(u, q, &pscan)?;
+        let fraction = report.ess / self.filter.len().max(1) as f64;
+        let d = &mut self.diagnostics;
+        d.steps += 1;
+        d.resamplings += u32::from(report.resamplings > 0);
+        d.min_ess_fraction = d.min_ess_fraction.min(fraction);
+        d.failed_particles += report.failed_particles as u64;
+        self.ess_sum += fraction;
         let parents = self.filter.parents().to_vec();
         let previous = std::mem::take(&mut self.histories);
         self.histories = (0..self.filter.len())
