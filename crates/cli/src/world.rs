@@ -2,7 +2,7 @@
 use super::Failure;
 use super::common::write_atomic;
 use naps_experiment::render::world_svg;
-use naps_scenario::{Config, MissionSeed, World, sample_world, survey_length};
+use naps_scenario::{Compass8, Config, Ingress, MissionSeed, World, sample_world, survey_length};
 use std::path::PathBuf;
 
 /// The help text after the options of `naps world`.
@@ -109,6 +109,24 @@ fn summary(world: &World, config: &Config, seed: &MissionSeed, source: &str) -> 
         k * sn,
         k * st
     ));
+    if config.mission.ingress == Ingress::Compass8 {
+        let turn = world.ingress.turn;
+        line(format!(
+            "ingress:       heading {} (the plan turned by {} deg about ({}, {}); the start sigma along the turned axes)",
+            Compass8::NORTH.turned_by(turn).name(),
+            45 * turn.index(),
+            world.ingress.centre[0],
+            world.ingress.centre[1]
+        ));
+    }
+    if let Some(a) = world.approach {
+        line(format!(
+            "approach:      from the {}: first to the point {} m {} of the target, then to the target",
+            a.from.name(),
+            a.distance,
+            a.from.name()
+        ));
+    }
     let ts = world.true_start;
     line(format!(
         "true start:    ({:.3}, {:.3}) heading {:.2} deg, {:.3} m from nominal",

@@ -50,7 +50,7 @@ pub fn world_svg(world: &World, config: &Config, title: &str) -> String {
     let feature_ellipses: Vec<_> = world.prior_map.iter().map(|g| g.ellipse(k95)).collect();
     let start_cov = world.initial_cov.fixed_view::<2, 2>(0, 0).into_owned();
     let start_ellipse = Gaussian2::new_unchecked(world.nominal_start.position(), start_cov).ellipse(k95);
-    let corners = survey_corners(config);
+    let corners = survey_corners(config).map(|p| world.ingress.point(p));
 
     // The data box: everything drawn, plus a margin.
     let mut pts: Vec<Vec2> = Vec::new();

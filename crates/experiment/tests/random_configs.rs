@@ -10,8 +10,9 @@ use naps_experiment::mission::{Trace, fly};
 use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::Scorer;
 use naps_scenario::{
-    Config, ConfigError, Distance, EstimatorConfig, MatchReward, MissionConfig, MissionSeed, NegativeInfoConfig,
-    NiMethod, NiState, OdometryModel, Plan, RobotConfig, SensorConfig, WorldConfig, sample_world, survey_length,
+    Approach, Config, ConfigError, Distance, EstimatorConfig, Ingress, MatchReward, MissionConfig, MissionSeed,
+    NegativeInfoConfig, NiMethod, NiState, OdometryModel, Plan, RobotConfig, SensorConfig, WorldConfig, sample_world,
+    survey_length,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as ProptestConfig, RngSeed};
@@ -168,8 +169,11 @@ prop_compose! {
         success in length(1e-4, 20.0),
         survey_offset in prop_oneof![3 => Just(0.0), 1 => -1.0..1.0f64],
     ) -> MissionConfig {
+        // The ingress and approach stay at their defaults: drawing them here would move every
+        // later case of the fixed seed (tests/table4_2.rs flies the compass options).
         MissionConfig { plan, waypoint_spacing: 3.0, survey_overshoot: overshoot, survey_offset,
-            seek_max_step: seek_step, seek_max_steps: seek_steps, arrive_radius: arrive, success_radius: success }
+            ingress: Ingress::South, seek_max_step: seek_step, seek_max_steps: seek_steps,
+            approach: Approach::Direct, approach_distance: 10.0, arrive_radius: arrive, success_radius: success }
     }
 }
 

@@ -175,10 +175,16 @@ pub struct MissionConfig {
     pub survey_overshoot: f64,
     /// East shift of both survey legs, in units of the spacing (0: legs between columns; 0.5: over them).
     pub survey_offset: f64,
+    /// The ingress: the plan as planned (from the south), or turned per mission to one of eight headings.
+    pub ingress: Ingress,
     /// Largest advance per step while seeking, metres.
     pub seek_max_step: f64,
     /// Seek steps allowed.
     pub seek_max_steps: usize,
+    /// The approach: straight at the target, or through a point on a bearing drawn per mission.
+    pub approach: Approach,
+    /// With `approach = "compass8"`: the distance of that point from the target, metres.
+    pub approach_distance: f64,
     /// Seeking ends when the ML estimate is this close to the target, metres.
     pub arrive_radius: f64,
     /// `d_s`: success radius, metres.
@@ -277,6 +283,50 @@ pub enum Plan {
     GreedyIfSeeTarget,
     /// Seek from the first step.
     DirectGreedy,
+}
+
+/// Where a mission enters the field from (docs/MODEL.md, "the Table 4.2 scenario").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ingress {
+    /// The plan as planned: the start south of the field, heading north (Figure 4-1).
+    South,
+    /// The whole plan (nominal start, its covariance, the survey) turned by `k·45°` about the
+    /// field's centre, `k` drawn uniformly per mission (thesis §4.4: "the eight cardinal and
+    /// sub-cardinal compass points").
+    Compass8,
+}
+
+/// How the seek phase approaches the target (docs/MODEL.md, "the Table 4.2 scenario").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Approach {
+    /// Straight at the target's position in the ML map.
+    Direct,
+    /// First to the point `approach_distance` from the target on one of the eight compass
+    /// bearings, drawn per mission, then to the target (thesis §4.4: "the designated target and
+    /// approach direction was also randomly assigned").
+    Compass8,
+}
+
+impl Ingress {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Ingress::South => "south",
+            Ingress::Compass8 => "compass8",
+        }
+    }
+}
+
+impl Approach {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Approach::Direct => "direct",
+            Approach::Compass8 => "compass8",
+        }
+    }
 }
 
 impl NiMethod {

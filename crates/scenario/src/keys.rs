@@ -90,8 +90,11 @@ impl Config {
                 waypoint_spacing: 3.0,
                 survey_overshoot: 1.5,
                 survey_offset: 0.0,
+                ingress: Ingress::South,
                 seek_max_step: 2.0,
                 seek_max_steps: 40,
+                approach: Approach::Direct,
+                approach_distance: 10.0,
                 arrive_radius: 0.25,
                 success_radius: 1.5,
             },
@@ -364,6 +367,12 @@ impl Config {
             ),
             k(
                 "mission",
+                "ingress",
+                string(m.ingress.as_str()),
+                "\"south\" | \"compass8\": the plan as planned (start south of the field, heading north), or the whole plan (start, its covariance, survey) turned by k·45° about the field's centre, k drawn per mission [thesis §4.4: ingress 'varied around all eight cardinal and sub-cardinal compass points'; docs/MODEL.md]",
+            ),
+            k(
+                "mission",
                 "seek_max_step",
                 float(m.seek_max_step),
                 "m, largest advance per step while seeking the target [choice] docs/MODEL.md: the 'reduced homing speed' (§4.1.1)",
@@ -373,6 +382,18 @@ impl Config {
                 "seek_max_steps",
                 int(m.seek_max_steps),
                 "seek steps before the mission ends [choice] docs/MODEL.md: 'a limited amount of steps' (§4.1.1)",
+            ),
+            k(
+                "mission",
+                "approach",
+                string(m.approach.as_str()),
+                "\"direct\" | \"compass8\": seek straight at the target, or first to a point approach_distance from it on a compass bearing drawn per mission [thesis §4.4: 'the designated target and approach direction was also randomly assigned'; docs/MODEL.md]",
+            ),
+            k(
+                "mission",
+                "approach_distance",
+                float(m.approach_distance),
+                "m, with approach = \"compass8\": distance of that point from the target [choice] docs/MODEL.md: the thesis gives none; 10 m (one baseline spacing) keeps the target within the 20 m sensor range along the final leg",
             ),
             k(
                 "mission",

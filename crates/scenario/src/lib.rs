@@ -25,7 +25,11 @@
 //! * [`MissionSeed`] and [`rng::Purpose`] — see below.
 //! * [`World`], made by [`sample_world`]: the published a-priori map, the
 //!   true features, the target, the believed and the true start, and the
-//!   survey waypoints ([`survey_waypoints`]).
+//!   survey waypoints ([`survey_waypoints`]) — with `mission.ingress =
+//!   "compass8"` the whole plan turned by one of eight [`Compass8`] headings
+//!   about the field's centre ([`PlanRotation`]), with `mission.approach =
+//!   "compass8"` an [`ApproachPoint`] the seek phase passes first (the
+//!   thesis' sea trial, §4.4).
 //!
 //! ## Why one random stream per purpose
 //!
@@ -55,6 +59,7 @@
 //! # Ok::<(), naps_scenario::ConfigError>(())
 //! ```
 
+mod compass;
 mod config;
 mod error;
 mod keys;
@@ -64,18 +69,19 @@ mod toml_tree;
 mod validate;
 mod world;
 
+pub use compass::{Compass8, PlanRotation};
 pub use config::{
-    BASELINE_TOML, Config, ConfigKey, Distance, EstimatorConfig, MatchReward, MissionConfig, NegativeInfoConfig,
-    NiMethod, NiState, OPTIONAL_KEYS, OdometryModel, OptionalKey, Plan, RobotConfig, SensorConfig, TABLES, WorldConfig,
-    fnv1a64,
+    Approach, BASELINE_TOML, Config, ConfigKey, Distance, EstimatorConfig, Ingress, MatchReward, MissionConfig,
+    NegativeInfoConfig, NiMethod, NiState, OPTIONAL_KEYS, OdometryModel, OptionalKey, Plan, RobotConfig, SensorConfig,
+    TABLES, WorldConfig, fnv1a64,
 };
 pub use error::{ConfigError, Location};
 pub use rng::{MissionSeed, Purpose, poisson, standard_normal, uniform_index, uniform01};
 pub use text::{MAX_CONFIG_BYTES, MAX_NESTING};
 pub use validate::{MAX_COVARIANCE_BYTES, MAX_FEATURES, MAX_GRID_CELLS, MAX_MAGNITUDE, MIN_EXACT_TOLERANCE};
 pub use world::{
-    MAX_WAYPOINTS, World, field_bounds, grid_node, nominal_start, prior_means, sample_world, survey_corners,
-    survey_length, survey_waypoints,
+    ApproachPoint, MAX_WAYPOINTS, World, field_bounds, field_centre, grid_node, nominal_start, plan_rotation,
+    prior_means, sample_world, survey_corners, survey_length, survey_waypoints,
 };
 
 #[cfg(test)]

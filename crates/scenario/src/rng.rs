@@ -71,11 +71,15 @@ pub enum Purpose {
     /// Code 10: the particle filter's draws (initial particles, motion
     /// samples, resampling), in the order `naps-particle` documents.
     Particles = 10,
+    /// Code 11: the ingress heading of a mission, one of eight (`mission.ingress = "compass8"`, docs/MODEL.md).
+    Ingress = 11,
+    /// Code 12: the approach bearing of a mission, one of eight (`mission.approach = "compass8"`, docs/MODEL.md).
+    Approach = 12,
 }
 
 impl Purpose {
     /// Every purpose, in code order.
-    pub const ALL: [Purpose; 10] = [
+    pub const ALL: [Purpose; 12] = [
         Purpose::Map,
         Purpose::Features,
         Purpose::Target,
@@ -86,6 +90,8 @@ impl Purpose {
         Purpose::Clutter,
         Purpose::Branching,
         Purpose::Particles,
+        Purpose::Ingress,
+        Purpose::Approach,
     ];
 
     /// The stable numeric code that enters the stream derivation.
@@ -107,6 +113,8 @@ impl Purpose {
             Purpose::Clutter => "clutter",
             Purpose::Branching => "branching",
             Purpose::Particles => "particles",
+            Purpose::Ingress => "ingress",
+            Purpose::Approach => "approach",
         }
     }
 }
@@ -240,7 +248,7 @@ mod tests {
     #[test]
     fn purpose_codes_are_pinned() {
         let codes: Vec<u64> = Purpose::ALL.iter().map(|p| p.code()).collect();
-        assert_eq!(codes, vec![1, 2, 3, 4, 5, 6, 7, 8, 9, 10]);
+        assert_eq!(codes, vec![1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]);
     }
 
     #[test]

@@ -208,6 +208,7 @@ impl Config {
         closed("mission.survey_offset", m.survey_offset, -10.0, 10.0)?;
         positive_length("mission.seek_max_step", m.seek_max_step)?;
         int_at_most("mission.seek_max_steps", u(m.seek_max_steps), 100_000)?;
+        positive_length("mission.approach_distance", m.approach_distance)?;
         positive_length("mission.arrive_radius", m.arrive_radius)?;
         positive_length("mission.success_radius", m.success_radius)?;
 

@@ -1,7 +1,8 @@
 //! World generation (docs/MODEL.md): the a-priori map, the true field, the
 //! target, the start, and the planned survey.
 
-use crate::config::Config;
+use crate::compass::{Compass8, PlanRotation};
+use crate::config::{Approach, Config, Ingress};
 use crate::rng::{MissionSeed, Purpose, standard_normal, uniform_index, uniform01};
 use naps_geometry::{Gaussian2, Mat3, Pose2, Vec2, wrap_angle};
 use rand::Rng;
@@ -28,9 +29,33 @@ pub struct World {
     pub initial_cov: Mat3,
     /// The true start pose, drawn from `N(nominal_start, initial_cov)`.
     pub true_start: Pose2,
-    /// The survey waypoints ([`survey_waypoints`]), followed by plans
-    /// `standard` and `greedy_if_see_target`.
+    /// The survey waypoints ([`survey_waypoints`], turned by `ingress`),
+    /// followed by plans `standard` and `greedy_if_see_target`.
     pub survey: Vec<Vec2>,
+    /// The turn of the plan about the field's centre: the identity for
+    /// `mission.ingress = "south"`, `k·45°` drawn per mission for `"compass8"`.
+    /// `nominal_start`, `initial_cov`, `true_start` and `survey` are already turned.
+    pub ingress: PlanRotation,
+    /// The point the seek phase passes first, `None` for `mission.approach = "direct"`.
+    pub approach: Option<ApproachPoint>,
+}
+
+/// Where the seek phase approaches the target from (`mission.approach = "compass8"`):
+/// it steers first to the point `distance` from the target on the bearing `from`
+/// (in the ML map, as it steers to the target), then to the target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ApproachPoint {
+    /// The bearing from the target to the point; the final leg runs the opposite way.
+    pub from: Compass8,
+    /// The distance of the point from the target, metres (`mission.approach_distance`).
+    pub distance: f64,
+}
+
+impl ApproachPoint {
+    /// The point relative to the target, `distance·(cos, sin)` of the bearing.
+    pub fn offset(&self) -> Vec2 {
+        self.from.unit() * self.distance
+    }
 }
 
 impl World {
@@ -131,6 +156,26 @@ fn point_at(corners: &[Vec2], s: f64) -> Vec2 {
     corners.last().copied().unwrap_or_else(Vec2::zeros)
 }
 
+/// The centre of the field, `((cols − 1)·d/2, (rows − 1)·d/2)`: the point a
+/// compass ingress turns the plan about.
+pub fn field_centre(config: &Config) -> Vec2 {
+    let d = config.world.spacing;
+    let xmax = config.world.cols.saturating_sub(1) as f64 * d;
+    let ymax = config.world.rows.saturating_sub(1) as f64 * d;
+    Vec2::new(xmax / 2.0, ymax / 2.0)
+}
+
+/// The turn of the plan for the ingress direction `k` ([`Compass8`]): the
+/// identity for `mission.ingress = "south"` whatever `k`, `k·45°` about
+/// [`field_centre`] for `"compass8"`.
+pub fn plan_rotation(config: &Config, k: Compass8) -> PlanRotation {
+    let turn = match config.mission.ingress {
+        Ingress::South => Compass8::EAST,
+        Ingress::Compass8 => k,
+    };
+    PlanRotation::new(turn, field_centre(config))
+}
+
 /// The nominal start: `P0` of the survey, `1.5·d` (`survey_overshoot·d`)
 /// south of the field's middle, heading north (`π/2`).
 pub fn nominal_start(config: &Config) -> Pose2 {
@@ -142,13 +187,32 @@ pub fn nominal_start(config: &Config) -> Pose2 {
 /// field `[0, (cols−1)d] × [0, (rows−1)d]` grown on every side by
 /// `survey_overshoot·d + range + offset·d` (the survey's excursion, the
 /// sonar's reach beyond it, and the largest displacement of an a-priori node).
+///
+/// With `mission.approach = "compass8"` the margin is at least
+/// `offset·d + approach_distance + range` (the point the seek phase passes
+/// and the sonar's reach beyond it). With `mission.ingress = "compass8"` the
+/// region is the smallest box about the field's centre that holds that
+/// rectangle turned by every multiple of 45°: half-sides `a`, `b` become
+/// `h = max(a, b, (a + b)/√2)` on both axes. With the defaults both rules are
+/// off and the region is the rectangle above, bit for bit.
 pub fn field_bounds(config: &Config) -> (Vec2, Vec2) {
     let d = config.world.spacing;
-    let margin = (config.mission.survey_overshoot + config.world.offset + config.mission.survey_offset.abs()) * d
+    let mut margin = (config.mission.survey_overshoot + config.world.offset + config.mission.survey_offset.abs()) * d
         + config.sensor.range;
+    if config.mission.approach == Approach::Compass8 {
+        margin = margin.max(config.world.offset * d + config.mission.approach_distance + config.sensor.range);
+    }
     let xmax = config.world.cols.saturating_sub(1) as f64 * d;
     let ymax = config.world.rows.saturating_sub(1) as f64 * d;
-    (Vec2::new(-margin, -margin), Vec2::new(xmax + margin, ymax + margin))
+    match config.mission.ingress {
+        Ingress::South => (Vec2::new(-margin, -margin), Vec2::new(xmax + margin, ymax + margin)),
+        Ingress::Compass8 => {
+            let (a, b) = (xmax / 2.0 + margin, ymax / 2.0 + margin);
+            let h = a.max(b).max((a + b) * std::f64::consts::FRAC_1_SQRT_2);
+            let c = field_centre(config);
+            (Vec2::new(c[0] - h, c[1] - h), Vec2::new(c[0] + h, c[1] + h))
+        }
+    }
 }
 
 /// Samples the world of one mission (docs/MODEL.md). The configuration is
@@ -160,7 +224,18 @@ pub fn field_bounds(config: &Config) -> (Vec2, Vec2) {
 /// * [`Purpose::Target`]: one [`uniform_index`] over `0..rows·cols`, drawn even
 ///   when `world.target` fixes the target (which then replaces it);
 /// * [`Purpose::Start`]: three normals, `true_start = nominal + s·(σ_E·n₁, σ_N·n₂, σ_θ·n₃)`,
-///   heading wrapped, `s` = `initial_sigma_scale`.
+///   heading wrapped, `s` = `initial_sigma_scale`;
+/// * [`Purpose::Ingress`]: one [`Compass8::draw`], the turn `k` of the plan
+///   ([`plan_rotation`]: used only with `mission.ingress = "compass8"`). The
+///   nominal start, the initial covariance and the survey are turned by it, and
+///   the true start is the turned nominal start plus the turned error
+///   `R_k·s·(σ_E·n₁, σ_N·n₂)`, heading `+ s·σ_θ·n₃`: the same three normals;
+/// * [`Purpose::Approach`]: one [`Compass8::draw`], the bearing of the
+///   [`ApproachPoint`] (used only with `mission.approach = "compass8"`).
+///
+/// The two compass draws are made whatever the options, so switching them
+/// moves no other draw; with both options at their defaults the world is the
+/// one of the plan as planned, bit for bit.
 pub fn sample_world(config: &Config, seed: &MissionSeed) -> World {
     let w = &config.world;
     let means = prior_means(config, &mut seed.stream(Purpose::Map));
@@ -182,16 +257,24 @@ pub fn sample_world(config: &Config, seed: &MissionSeed) -> World {
     let drawn = uniform_index(&mut seed.stream(Purpose::Target), means.len());
     let target = w.target.unwrap_or(drawn);
 
-    let start = nominal_start(config);
+    let ingress = plan_rotation(config, Compass8::draw(&mut seed.stream(Purpose::Ingress)));
+    let from = Compass8::draw(&mut seed.stream(Purpose::Approach));
+    let approach = match config.mission.approach {
+        Approach::Direct => None,
+        Approach::Compass8 => Some(ApproachPoint { from, distance: config.mission.approach_distance }),
+    };
+
+    let start = ingress.pose(nominal_start(config));
     let r = &config.robot;
     let s = r.initial_sigma_scale;
     let mut rng = seed.stream(Purpose::Start);
     let n1 = standard_normal(&mut rng);
     let n2 = standard_normal(&mut rng);
     let n3 = standard_normal(&mut rng);
+    let error = ingress.vector(Vec2::new(s * r.initial_sigma[0] * n1, s * r.initial_sigma[1] * n2));
     let true_start = Pose2::new(
-        start.x + s * r.initial_sigma[0] * n1,
-        start.y + s * r.initial_sigma[1] * n2,
+        start.x + error[0],
+        start.y + error[1],
         wrap_angle(start.theta + s * r.initial_sigma[2].to_radians() * n3),
     );
 
@@ -200,8 +283,10 @@ pub fn sample_world(config: &Config, seed: &MissionSeed) -> World {
         true_features,
         target,
         nominal_start: start,
-        initial_cov: r.initial_cov(),
+        initial_cov: ingress.covariance(&r.initial_cov()),
         true_start,
-        survey: survey_waypoints(config),
+        survey: survey_waypoints(config).into_iter().map(|p| ingress.point(p)).collect(),
+        ingress,
+        approach,
     }
 }

@@ -19,6 +19,10 @@
 //!    `greedy_if_see_target`, as soon as the ML hypothesis matches a
 //!    detection to the target); seeking ends when the ML hypothesis puts the
 //!    robot within the arrival radius of the target, or after the seek budget.
+//!    With `mission.approach = "compass8"` the seek phase first steers to the
+//!    world's approach point (the ML target plus its offset) until the ML
+//!    robot is within the arrival radius of it, then to the target; those
+//!    steps count against the same budget.
 //!
 //! Success: the true robot within `success_radius` of the true target.
 //!
@@ -304,6 +308,8 @@ pub struct Flight<'a> {
     truth_pose: Pose2,
     truth: Vec<(u32, Vec<Option<usize>>)>,
     seeking: bool,
+    /// The approach point still to pass, relative to the target (`None`: head for the target).
+    approach: Option<Vec2>,
     survey_index: usize,
     seek_steps: u32,
     max_h: usize,
@@ -344,6 +350,7 @@ impl<'a> Flight<'a> {
             truth_pose: world.true_start,
             truth: Vec::new(),
             seeking: matches!(prep.config.mission.plan, Plan::DirectGreedy),
+            approach: world.approach.map(|a| a.offset()),
             survey_index: 0,
             seek_steps: 0,
             max_h: 1,
@@ -391,11 +398,19 @@ impl<'a> Flight<'a> {
         let (ml_pose, _) = self.nav.robot();
         let seeking = self.seeking;
         let (goal, max_step) = if seeking {
-            let Some(t) = self.nav.feature_position(self.world.target) else {
+            let Some(mut t) = self.nav.feature_position(self.world.target) else {
                 self.ending = Some(Ending::Budget);
                 return Ok(None);
             };
-            if (t - ml_pose.position()).norm() <= cfg.mission.arrive_radius {
+            // `mission.approach = "compass8"`: first the approach point, then the target.
+            if let Some(offset) = self.approach {
+                if (t + offset - ml_pose.position()).norm() <= cfg.mission.arrive_radius {
+                    self.approach = None;
+                } else {
+                    t += offset;
+                }
+            }
+            if self.approach.is_none() && (t - ml_pose.position()).norm() <= cfg.mission.arrive_radius {
                 self.ending = Some(Ending::Arrived);
                 return Ok(None);
             }

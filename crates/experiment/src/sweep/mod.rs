@@ -96,8 +96,15 @@ pub const SWEPT_VALUE: &str = "$x";
 pub const FORBIDDEN_SERIES_TABLES: [&str; 3] = ["world", "robot", "sensor"];
 
 /// Keys outside [`FORBIDDEN_SERIES_TABLES`] that a series may not override
-/// either: they shape the survey, which is part of the world.
-pub const FORBIDDEN_SERIES_KEYS: [&str; 2] = ["mission.waypoint_spacing", "mission.survey_overshoot"];
+/// either: they shape the survey, its ingress or the approach point, which
+/// are part of the world.
+pub const FORBIDDEN_SERIES_KEYS: [&str; 5] = [
+    "mission.waypoint_spacing",
+    "mission.survey_overshoot",
+    "mission.ingress",
+    "mission.approach",
+    "mission.approach_distance",
+];
 
 /// Format tag of a point checkpoint file.
 pub const POINT_FORMAT: &str = "naps-sweep-point/1";

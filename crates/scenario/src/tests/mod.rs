@@ -496,6 +496,7 @@ fn fingerprint_is_stable_and_sensitive() {
     assert_eq!(tiny == base(), tiny.fingerprint() == fp);
 }
 
-const GOLDEN_FINGERPRINT: &str = "8080b2b1c32f26d2";
+const GOLDEN_FINGERPRINT: &str = "42dc1c68421036bf";
 
+mod ingress;
 mod world;
