@@ -136,3 +136,19 @@ fn world_rejects_bad_configs_with_exit_2() {
     assert!(stderr(&o).contains("world.rows = 0: must be >= 1"), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn world_names_the_compass_ingress_and_approach_only_when_drawn() {
+    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/scenarios/table4-2.toml");
+    let o = naps(&["world", "--config", scenario, "--seed", "1", "--mission", "0"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    // Mission 0 of seed 1: the plan turned by 6 × 45° (heading east), approach from the north-east.
+    assert!(text.contains("ingress:       heading E (the plan turned by 270 deg about (15, 15);"), "{text}");
+    assert!(text.contains("approach:      from the NE: first to the point 10 m NE of the target"), "{text}");
+    assert!(text.contains("nominal start: (-15.000, 15.000) heading 0.00 deg"), "{text}");
+    let o = naps(&["world", "--seed", "1", "--mission", "0"]);
+    let text = stdout(&o);
+    assert!(!text.contains("ingress:") && !text.contains("approach:"), "{text}");
+    assert!(text.contains("nominal start: (15.000, -15.000) heading 90.00 deg"), "{text}");
+}

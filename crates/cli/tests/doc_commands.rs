@@ -294,10 +294,12 @@ fn scratch() -> PathBuf {
         std::fs::copy(&path, dir.join("fixtures/figures").join(path.file_name().unwrap())).unwrap();
     }
     std::fs::copy(root().join("fixtures/ablation.toml"), dir.join("fixtures/ablation.toml")).unwrap();
-    std::fs::create_dir_all(dir.join("fixtures/profiles")).unwrap();
-    for entry in std::fs::read_dir(root().join("fixtures/profiles")).unwrap() {
-        let path = entry.unwrap().path();
-        std::fs::copy(&path, dir.join("fixtures/profiles").join(path.file_name().unwrap())).unwrap();
+    for sub in ["fixtures/profiles", "fixtures/scenarios", "fixtures/sweeps"] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+        for entry in std::fs::read_dir(root().join(sub)).unwrap() {
+            let path = entry.unwrap().path();
+            std::fs::copy(&path, dir.join(sub).join(path.file_name().unwrap())).unwrap();
+        }
     }
     let excerpt = "fixtures/mrclam/dataset6-excerpt";
     std::fs::create_dir_all(dir.join(excerpt)).unwrap();
