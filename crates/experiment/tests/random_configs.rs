@@ -73,8 +73,8 @@ prop_compose! {
         target in prop_oneof![3 => Just(None), 1 => (0usize..10).prop_map(Some)],
     ) -> WorldConfig {
         WorldConfig {
-            rows, cols, spacing, offset, feature_sigma_e: sig.0, feature_sigma_n: sig.1, visibility,
-            clutter_rate: clutter, target,
+            rows, cols, spacing, offset, feature_sigma_e: sig.0, feature_sigma_n: sig.1,
+            truth_sigma_scale: 1.0, visibility, clutter_rate: clutter, target,
         }
     }
 }

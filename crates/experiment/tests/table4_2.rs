@@ -32,6 +32,7 @@ fn the_scenario_file_is_section_4_4_over_the_baseline() {
     expected.world.cols = 4;
     expected.world.feature_sigma_e = 5.0;
     expected.world.feature_sigma_n = 5.0;
+    expected.world.truth_sigma_scale = 0.2;
     expected.mission.ingress = Ingress::Compass8;
     expected.mission.approach = Approach::Compass8;
     expected.mission.seek_max_steps = 50;

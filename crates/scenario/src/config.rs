@@ -51,6 +51,12 @@ pub struct WorldConfig {
     pub feature_sigma_e: f64,
     /// `σ_N` of each a-priori feature (North–South), metres.
     pub feature_sigma_n: f64,
+    /// `s_t`: the true features' spread about the a-priori means as a
+    /// multiple of the stated σ, `f_k = m_k + s_t·(σ_E·n₁, σ_N·n₂)`. 1 (the
+    /// baseline): the map's own Gaussian; below 1 the map is better than it
+    /// claims (thesis §4.4: an accurate map whose stated uncertainty was
+    /// raised to 5 m). The estimators only ever see the stated σ.
+    pub truth_sigma_scale: f64,
     /// Visibility `v`: detection probability of a feature in the footprint.
     pub visibility: f64,
     /// Mean number of clutter detections per scan (extension; 0 in the thesis).

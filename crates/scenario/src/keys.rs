@@ -36,6 +36,7 @@ impl Config {
                 offset: 0.0,
                 feature_sigma_e: 1.0,
                 feature_sigma_n: 1.0,
+                truth_sigma_scale: 1.0,
                 visibility: 0.9,
                 clutter_rate: 0.0,
                 target: None,
@@ -136,6 +137,12 @@ impl Config {
                 "feature_sigma_n",
                 float(w.feature_sigma_n),
                 "m, a-priori σ_N (North–South) of every feature [Table 4.1; Fig. 4-8 sweeps both 0…2]",
+            ),
+            k(
+                "world",
+                "truth_sigma_scale",
+                float(w.truth_sigma_scale),
+                "×, spread of the true features about the a-priori means as a multiple of the stated σ, 0..=10: f_k = m_k + s·(σ_E·n₁, σ_N·n₂); 1 draws them from the map's own Gaussian [choice] docs/MODEL.md: Table 4.1's map is honest; §4.4's was accurate with its σ raised to 5 m",
             ),
             k(
                 "world",

@@ -128,6 +128,7 @@ impl Config {
         closed("world.offset", w.offset, 0.0, 1.0)?;
         non_negative_length("world.feature_sigma_e", w.feature_sigma_e)?;
         non_negative_length("world.feature_sigma_n", w.feature_sigma_n)?;
+        closed("world.truth_sigma_scale", w.truth_sigma_scale, 0.0, 10.0)?;
         closed("world.visibility", w.visibility, 0.0, 1.0)?;
         non_negative("world.clutter_rate", w.clutter_rate)?;
         closed("world.clutter_rate", w.clutter_rate, 0.0, 100.0)?;

@@ -220,7 +220,8 @@ pub fn field_bounds(config: &Config) -> (Vec2, Vec2) {
 /// purpose so none shifts another:
 ///
 /// * [`Purpose::Map`]: one uniform per node for the displacement direction ([`prior_means`]);
-/// * [`Purpose::Features`]: two normals per feature, `f_k = m_k + (σ_E·n₁, σ_N·n₂)`;
+/// * [`Purpose::Features`]: two normals per feature, `f_k = m_k + s_t·(σ_E·n₁, σ_N·n₂)`,
+///   `s_t` = `world.truth_sigma_scale` (1 at the baseline);
 /// * [`Purpose::Target`]: one [`uniform_index`] over `0..rows·cols`, drawn even
 ///   when `world.target` fixes the target (which then replaces it);
 /// * [`Purpose::Start`]: three normals, `true_start = nominal + s·(σ_E·n₁, σ_N·n₂, σ_θ·n₃)`,
@@ -248,7 +249,9 @@ pub fn sample_world(config: &Config, seed: &MissionSeed) -> World {
         .map(|m| {
             let n1 = standard_normal(&mut rng);
             let n2 = standard_normal(&mut rng);
-            m + Vec2::new(w.feature_sigma_e * n1, w.feature_sigma_n * n2)
+            // `s·σ` is `σ` exactly at s = 1: the baseline's bytes.
+            let s = w.truth_sigma_scale;
+            m + Vec2::new(s * w.feature_sigma_e * n1, s * w.feature_sigma_n * n2)
         })
         .collect();
 

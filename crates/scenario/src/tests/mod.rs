@@ -143,6 +143,9 @@ fn every_rule_gives_its_exact_message() {
         ("world.offset", f(-0.1), "world.offset = -0.1: must be within [0, 1]"),
         ("world.feature_sigma_e", f(-1.0), "world.feature_sigma_e = -1: must be finite and >= 0"),
         ("world.feature_sigma_n", f(nan), "world.feature_sigma_n = NaN: must be finite and >= 0"),
+        ("world.truth_sigma_scale", f(-0.1), "world.truth_sigma_scale = -0.1: must be within [0, 10]"),
+        ("world.truth_sigma_scale", f(nan), "world.truth_sigma_scale = NaN: must be within [0, 10]"),
+        ("world.truth_sigma_scale", f(11.0), "world.truth_sigma_scale = 11: must be within [0, 10]"),
         ("world.visibility", f(1.7), "world.visibility = 1.7: must be within [0, 1]"),
         ("world.visibility", f(nan), "world.visibility = NaN: must be within [0, 1]"),
         ("world.clutter_rate", f(-1.0), "world.clutter_rate = -1: must be finite and >= 0"),
@@ -442,7 +445,7 @@ fn get_path_reads_leaves_tables_and_elements() {
     assert_eq!(c.get_path("estimator.max_hypotheses").unwrap(), i(30));
     assert_eq!(c.get_path("negative_info.method").unwrap(), Value::String("monte_carlo".into()));
     assert_eq!(c.get_path("robot.initial_sigma[1]").unwrap(), f(8.0));
-    assert!(matches!(c.get_path("world").unwrap(), Value::Table(t) if t.len() == 8));
+    assert!(matches!(c.get_path("world").unwrap(), Value::Table(t) if t.len() == 9));
     for bad in ["world.visibilty", "nowhere", "world.rows.x", "robot.initial_sigma[3]", "", "world.", "world.rows[0]"] {
         let e = c.get_path(bad).unwrap_err();
         assert!(e.to_string().contains(&format!("unknown key '{bad}'")), "{bad}: {e}");
@@ -496,7 +499,7 @@ fn fingerprint_is_stable_and_sensitive() {
     assert_eq!(tiny == base(), tiny.fingerprint() == fp);
 }
 
-const GOLDEN_FINGERPRINT: &str = "42dc1c68421036bf";
+const GOLDEN_FINGERPRINT: &str = "57f100c9d0ab0b4d";
 
 mod ingress;
 mod world;

@@ -313,3 +313,34 @@ fn files_that_are_not_text_are_refused_with_their_place() {
     assert_eq!(Config::from_toml_str("", "empty").unwrap(), base());
     assert_eq!(Config::from_toml_str("\n# nothing\n\n", "empty").unwrap(), base());
 }
+
+/// `world.truth_sigma_scale` scales the true features' deviation from the
+/// a-priori means and nothing else: at 0 every feature is at its mean, at
+/// `s` its deviation is `s` times the one at 1 (the same normals), and the
+/// a-priori map, the target and the start do not move.
+#[test]
+fn the_truth_scale_scales_only_the_deviation_of_the_truth() {
+    let stated = base()
+        .with_override("world.feature_sigma_e", f(5.0))
+        .unwrap()
+        .with_override("world.feature_sigma_n", f(5.0))
+        .unwrap();
+    for mission in 0..20 {
+        let seed = MissionSeed::new(4, mission);
+        let one = sample_world(&stated, &seed);
+        for s in [0.0, 0.2, 0.5, 3.0] {
+            let scaled = sample_world(&stated.clone().with_override("world.truth_sigma_scale", f(s)).unwrap(), &seed);
+            assert_eq!(scaled.prior_map, one.prior_map, "the stated map is the estimators' and does not move");
+            assert_eq!((scaled.target, scaled.true_start), (one.target, one.true_start));
+            for ((t, t1), g) in scaled.true_features.iter().zip(&one.true_features).zip(&one.prior_map) {
+                let m = g.mean;
+                let expected = (t1 - m) * s;
+                assert!(
+                    ((t - m) - expected).norm() <= 1e-12 * (1.0 + expected.norm()),
+                    "s = {s}: {t} against {}",
+                    m + expected
+                );
+            }
+        }
+    }
+}
