@@ -20,6 +20,9 @@
 //! A missed detection is data, not a flag: a [`Scan`] holds only what was
 //! detected, and every feature a hypothesis predicts in the footprint but
 //! that is not matched is negative information against it.
+//! [`HypothesisTree::explain_negative`] shows that evidence after a step:
+//! for one live hypothesis, each unmatched feature's `P_f`, `v̂_f` and
+//! `ln(1 − v̂_f·P_f)` ([`FeatureEvidence`]), recomputed off the hot path.
 //!
 //! ## Scorers
 //!
@@ -53,7 +56,7 @@ pub use config::{
 };
 pub use diagnostics::{Diagnostics, StepReport};
 pub use hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms, StepAssociations};
-pub use tree::{HypothesisTree, Scan};
+pub use tree::{ExplainError, FeatureEvidence, HypothesisTree, Scan};
 
 /// The README's example, compiled and run as a doctest.
 #[doc = include_str!("../README.md")]

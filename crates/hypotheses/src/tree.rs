@@ -1,7 +1,10 @@
 //! The step of the tree: predict, branch, score, prune, materialise.
 
 mod bounds;
+mod explain;
 mod ni;
+
+pub use explain::{ExplainError, FeatureEvidence};
 
 use crate::TreeError;
 use crate::config::{MatchCount, MatchReward, NiMethod, NiState, TreeConfig};

@@ -236,6 +236,93 @@ fn negative_information_equals_the_independent_sum_with_the_iir_visibility() {
     }
 }
 
+// ------------------------------------------- C_neg explained, term by term
+
+/// `explain_negative` after each of the survey's six steps: for every live
+/// hypothesis its terms add up to the `C_neg,t` the tree summed (to 1e-12),
+/// for the exact and the Monte Carlo method, one sector and four sweeps,
+/// NAPS and UMS; each term is `ln_miss` of its own `P_f` and `v̂`, the `v̂`
+/// the one before the step (the parent's), and the never-detected F1 is
+/// among the terms of the ML at every step. What it cannot explain it names
+/// (`naps-experiment/tests/explain_negative.rs` does the same over whole
+/// baseline missions).
+#[test]
+fn explained_terms_add_up_to_c_neg() {
+    let survey = Survey::new();
+    let u = Pose2::new(1.5, 0.0, 0.0);
+    let q = diag3(0.05, 0.05, 0.004);
+    for (method, name) in [(exact(), "exact"), (mc(), "monte_carlo")] {
+        for scorer in [Scorer::Naps, Scorer::Ums] {
+            for swept in [false, true] {
+                let mut cfg = common::config(scorer, method.clone(), common::noise());
+                cfg.sector = survey.sector;
+                cfg.max_hypotheses = 8;
+                let fp = swept.then(|| Footprint::along_step(survey.sector, u.x, 4));
+                let what = format!("{name}, {scorer}, swept {swept}");
+                let mut tree =
+                    HypothesisTree::new(cfg.clone(), Pose2::identity(), &diag3(0.4, 0.4, 0.02), &survey.prior).unwrap();
+                let empty = Scan::new(Vec::new());
+                assert_eq!(tree.explain_negative(0, &empty), Err(ExplainError::NoStep), "{what}");
+                let mut pose = Pose2::identity();
+                for step in 1..=6u32 {
+                    pose = pose.compose(&u);
+                    let scan = survey.scan(&pose, fp);
+                    let parents = tree.hypotheses().to_vec();
+                    tree.step(&u, &q, &scan).unwrap();
+                    for (i, child) in tree.hypotheses().iter().enumerate() {
+                        let terms = tree.explain_negative(i, &scan).unwrap();
+                        let sum: f64 = terms.iter().map(|t| t.term).sum();
+                        let got = child.last().negative;
+                        assert!((sum - got).abs() <= 1e-12, "{what}, step {step}, hypothesis {i}: {sum} vs {got}");
+                        let parent = parent_of(child, &parents, step);
+                        for t in &terms {
+                            let floor = cfg.negative_info.min_miss_probability;
+                            assert_eq!(t.term, ln_miss(t.visibility, t.p_f, floor), "{what}");
+                            let before = parent.features()[t.feature].visibility;
+                            assert!(
+                                (t.visibility - before).abs() <= 1e-15,
+                                "{what}: v̂ {} vs the parent's {before}",
+                                t.visibility
+                            );
+                            assert!(!matched(child, step).contains(&t.feature), "{what}: a matched feature explained");
+                        }
+                        if i == 0 {
+                            assert!(
+                                terms.iter().any(|t| t.feature == 1 && t.in_view),
+                                "{what}, step {step}: F1 unseen"
+                            );
+                        }
+                    }
+                }
+                let live = tree.hypotheses().len();
+                let scan = survey.scan(&pose, fp);
+                assert_eq!(
+                    tree.explain_negative(live, &scan),
+                    Err(ExplainError::NoSuchHypothesis { index: live, live })
+                );
+            }
+        }
+    }
+    // POS, the grid, the prior state, a gain of 1: named, after a step.
+    let cases = [
+        (Scorer::Pos, exact(), NiState::Posterior, 0.1, ExplainError::NoNegativeInformation { scorer: Scorer::Pos }),
+        (Scorer::Naps, grid(), NiState::Posterior, 0.1, ExplainError::GridMethod),
+        (Scorer::Naps, exact(), NiState::Prior, 0.1, ExplainError::PriorState),
+        (Scorer::Naps, exact(), NiState::Posterior, 1.0, ExplainError::VisibilityForgotten { gain: 1.0 }),
+    ];
+    for (scorer, method, evaluate_on, gain, want) in cases {
+        let mut cfg = common::config(scorer, method, common::noise());
+        cfg.sector = survey.sector;
+        cfg.negative_info.evaluate_on = evaluate_on;
+        cfg.negative_info.iir_gain = gain;
+        let mut tree = HypothesisTree::new(cfg, Pose2::identity(), &diag3(0.4, 0.4, 0.02), &survey.prior).unwrap();
+        let scan = survey.scan(&u, None);
+        tree.step(&u, &q, &scan).unwrap();
+        assert_eq!(tree.explain_negative(0, &scan), Err(want.clone()));
+        assert!(want.to_string().contains(' '), "{want}");
+    }
+}
+
 // ------------------------------------------------------- rankings by algebra
 
 fn find<'a>(tree: &'a HypothesisTree, want: &[(u32, Vec<Association>)]) -> (usize, &'a Hypothesis) {

@@ -9,8 +9,8 @@ pub use naps_geometry::{
     pose_difference, wrap_angle,
 };
 pub use naps_hypotheses::{
-    Association, DistanceScale, FeatureOrigin, GridSettings, Hypothesis, HypothesisTree, MatchCount, MatchReward,
-    NiMethod, NiState, Scan, ScoreTerms, Scorer, TreeConfig,
+    Association, DistanceScale, ExplainError, FeatureOrigin, GridSettings, Hypothesis, HypothesisTree, MatchCount,
+    MatchReward, NiMethod, NiState, Scan, ScoreTerms, Scorer, TreeConfig,
 };
 pub use naps_negative_info::exact::Exact;
 pub use naps_negative_info::monte_carlo::MonteCarlo;
