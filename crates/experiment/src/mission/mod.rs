@@ -23,7 +23,9 @@
 //! Success: the true robot within `success_radius` of the true target.
 //!
 //! [`Flight`] is that loop one step at a time — the simulator ([`fly`]), the
-//! benches and a replay of recorded data drive the same code.
+//! benches and a replay of recorded data drive the same code. [`fly_live`]
+//! flies it as [`fly`] does and also records every live hypothesis per step
+//! (for `naps mission --html`, [`crate::replay`]); [`fly`] records none of it.
 //!
 //! ## Paired draws
 //!
@@ -34,8 +36,11 @@
 //! two scorers flown on the same seed meet the same noise at the same step,
 //! even though their trajectories differ: their outcomes are paired.
 
+mod live;
 mod navigator;
 mod particles;
+
+pub use live::{Evidence, FeatureEstimate, LiveHypothesis, LiveStep, LiveTrace, fly_live};
 
 use crate::estimator::Estimator;
 use crate::tree_config::Prepared;
@@ -498,6 +503,23 @@ impl<'a> Flight<'a> {
         }
     }
 
+    /// The trace of the mission flown on `world`, its outcome `record` and its steps.
+    fn trace(&self, world: &World, record: MissionRecord, steps: Vec<TraceStep>) -> Trace {
+        Trace {
+            record,
+            world: TraceWorld {
+                prior_means: world.prior_map.iter().map(|g| [g.mean[0], g.mean[1]]).collect(),
+                true_features: world.true_features.iter().map(|f| [f[0], f[1]]).collect(),
+                target: world.target,
+                true_start: world.true_start,
+                nominal_start: world.nominal_start,
+                survey: world.survey.iter().map(|p| [p[0], p[1]]).collect(),
+            },
+            steps,
+            final_hypotheses: self.nav.final_hypotheses(&self.truth, self.prep.config.estimator.match_weight),
+        }
+    }
+
     /// The trace entry of the step just flown.
     fn trace_step(&self, s: &FlightStep) -> TraceStep {
         let (ml_pose, ml_cov) = self.nav.robot();
@@ -550,19 +572,7 @@ pub fn fly(
         }
     }
     let record = flight.record();
-    let trace = trace.then(|| Trace {
-        record: record.clone(),
-        world: TraceWorld {
-            prior_means: world.prior_map.iter().map(|g| [g.mean[0], g.mean[1]]).collect(),
-            true_features: world.true_features.iter().map(|f| [f[0], f[1]]).collect(),
-            target: world.target,
-            true_start: world.true_start,
-            nominal_start: world.nominal_start,
-            survey: world.survey.iter().map(|p| [p[0], p[1]]).collect(),
-        },
-        steps: steps_trace,
-        final_hypotheses: flight.nav.final_hypotheses(&flight.truth, prep.config.estimator.match_weight),
-    });
+    let trace = trace.then(|| flight.trace(world, record.clone(), steps_trace));
     Ok((record, trace))
 }
 

@@ -9,7 +9,7 @@ use crate::estimator::Estimator;
 use crate::tree_config::Prepared;
 use naps_baselines::{Baseline, BaselineError, Measurement, Method};
 use naps_ekf::SlamState;
-use naps_geometry::{Mat3, Pose2, Vec2};
+use naps_geometry::{Gaussian2, Mat3, Pose2, Vec2};
 use naps_hypotheses::{
     Association, Diagnostics, FeatureOrigin, Hypothesis, HypothesisTree, Scan, ScoreTerms, StepReport, TreeError,
 };
@@ -72,7 +72,7 @@ pub(super) fn judge<'h>(
 }
 
 /// Judges a tree hypothesis' history.
-fn judge_hypothesis(h: &Hypothesis, truth: &Truth, how: Judgement) -> bool {
+pub(super) fn judge_hypothesis(h: &Hypothesis, truth: &Truth, how: Judgement) -> bool {
     let history = h.history().map(|r| (r.step, &*r.associations));
     judge(history, |f| h.features().get(f).map(|i| i.origin), truth, how)
 }
@@ -319,6 +319,27 @@ impl Navigator {
                     is_true: p.rank_where(truth, Judgement::Exact) == Some(0),
                 }]
             }
+        }
+    }
+
+    /// The one estimate of a single filter or the best particle, for a
+    /// replay: its map (origin, position and covariance of every feature)
+    /// and its score (a single filter: `−ΣD + λ·ΣN_f`; a particle: the
+    /// logarithm of its normalised weight). `None` for the tree, whose
+    /// hypotheses are read directly.
+    pub(super) fn single_estimate(&self, match_weight: f64) -> Option<(Vec<(FeatureOrigin, Gaussian2)>, f64)> {
+        match self {
+            Navigator::Tree(_) => None,
+            Navigator::Single(s) => {
+                let map = (0..s.state.n_features())
+                    .filter_map(|f| {
+                        let g = Gaussian2::new_unchecked(s.state.feature(f).ok()?, s.state.feature_cov(f).ok()?);
+                        Some((s.origins.get(f).copied()?, g))
+                    })
+                    .collect();
+                Some((map, s.terms.positive(match_weight)))
+            }
+            Navigator::Particle(p) => Some(p.best_estimate()),
         }
     }
 

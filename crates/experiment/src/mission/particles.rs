@@ -3,7 +3,7 @@
 //! hypothesis': a persistent list that resampled children share.
 
 use super::navigator::{Judgement, Truth, judge};
-use naps_geometry::{Footprint, Mat3, Pose2, Sector, Vec2};
+use naps_geometry::{Footprint, Gaussian2, Mat3, Pose2, Sector, Vec2};
 use naps_hypotheses::{Association, FeatureOrigin, Scan};
 use naps_particle::{ParticleError, ParticleFilter, ParticleScan};
 use std::sync::Arc;
@@ -113,22 +113,34 @@ impl Particles {
         order
     }
 
+    /// Where feature `f` of particle `i`'s map came from.
+    fn origin(&self, i: usize, f: usize) -> Option<FeatureOrigin> {
+        if f < self.filter.n_prior() {
+            return Some(FeatureOrigin::Prior(f));
+        }
+        chain(self.histories.get(i)?).find_map(|n| {
+            let j = n.associations.iter().position(|a| *a == Association::New(f))?;
+            Some(FeatureOrigin::Created { step: n.step, measurement: j })
+        })
+    }
+
     /// Rank (by weight) of the first particle whose history passes `how`.
     pub(super) fn rank_where(&self, truth: &Truth, how: Judgement) -> Option<usize> {
-        let n_prior = self.filter.n_prior();
         self.ranked().iter().position(|&i| {
             let history = &self.histories[i];
-            let origin = |f: usize| -> Option<FeatureOrigin> {
-                if f < n_prior {
-                    return Some(FeatureOrigin::Prior(f));
-                }
-                chain(history).find_map(|n| {
-                    let j = n.associations.iter().position(|a| *a == Association::New(f))?;
-                    Some(FeatureOrigin::Created { step: n.step, measurement: j })
-                })
-            };
+            let origin = |f: usize| self.origin(i, f);
             judge(chain(history).map(|n| (n.step, n.associations.as_slice())), origin, truth, how)
         })
+    }
+
+    /// The best particle's map (origin and Gaussian of every feature) and
+    /// the logarithm of its normalised weight, for a replay.
+    pub(super) fn best_estimate(&self) -> (Vec<(FeatureOrigin, Gaussian2)>, f64) {
+        let best = self.best();
+        let map = self.filter.particle(best).map_or_else(Vec::new, |p| {
+            p.features().iter().enumerate().filter_map(|(f, g)| Some((self.origin(best, f)?, *g))).collect()
+        });
+        (map, self.filter.log_weights().get(best).copied().unwrap_or(f64::NEG_INFINITY))
     }
 
     /// Matches to a-priori features along the best particle's history.
