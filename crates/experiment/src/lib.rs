@@ -19,6 +19,9 @@
 //! - [`tree_config`]: from a scenario configuration to the tree's, with the
 //!   costly shared parts (the Monte Carlo point set) built once per run.
 //! - [`render`] and [`svg`]: pictures (Figure 4-1, mission replays, plots).
+//! - [`replay`]: the interactive replay of one mission, a self-contained
+//!   HTML page with every live hypothesis at every step
+//!   ([`mission::fly_live`] records them).
 //!
 //! ## Determinism
 //!
@@ -31,6 +34,7 @@ pub mod ablation;
 pub mod estimator;
 pub mod mission;
 pub mod render;
+pub mod replay;
 pub mod run;
 pub mod stats;
 pub mod svg;
