@@ -75,7 +75,7 @@ struct Cli {
 enum Command {
     /// Run paired Monte Carlo missions per scorer and compare them (the main job).
     Run(run::Args),
-    /// Fly one mission and replay it (summary, SVG picture, JSON trace).
+    /// Fly one mission and replay it (summary, SVG picture, JSON trace, interactive HTML replay).
     Mission(mission::Args),
     /// Compute P_f and the NI term of one feature Gaussian by hand.
     Ni(ni::Args),

@@ -3,7 +3,8 @@
 use super::Failure;
 use super::common::{load_config, write_atomic};
 use naps_experiment::Estimator;
-use naps_experiment::mission::fly;
+use naps_experiment::mission::{fly, fly_live};
+use naps_experiment::replay::{ReplayData, ReplayOptions};
 use naps_experiment::tree_config::Prepared;
 use naps_scenario::rng::MissionSeed;
 use naps_scenario::sample_world;
@@ -17,7 +18,14 @@ mission that a run counted as a failure can be replayed and looked at.
 
 Examples:
   naps mission --seed 1 --mission 7 --scorer pos --svg pos7.svg
-  naps mission --scorer naps --trace trace.json")]
+  naps mission --scorer naps --trace trace.json
+  naps mission --seed 1 --mission 0 --scorer naps --html replay.html
+
+--html writes one self-contained page (no network: inline script and style,
+the data embedded): a step slider and play/pause, every live hypothesis per
+step coloured by rank, the footprint, the detections and what the selected
+hypothesis assigned them to; click a hypothesis for its score terms and the
+features behind its negative information. Open it in any browser.")]
 // Negative numbers reach the value parser, which names the flag and the value.
 #[command(allow_negative_numbers = true)]
 pub(crate) struct Args {
@@ -30,7 +38,7 @@ pub(crate) struct Args {
     /// Mission index within the seed.
     #[arg(long, default_value_t = 0)]
     mission: u64,
-    /// Estimator: pos, naps, ums (the tree) or nn, jcbb (single-hypothesis).
+    /// Estimator: pos, naps, ums (the tree), nn, jcbb (single-hypothesis) or pf, pf_naps (particle filters).
     #[arg(long, default_value = "naps", value_parser = |s: &str| s.parse::<Estimator>())]
     scorer: Estimator,
     /// Override the negative-information method.
@@ -42,6 +50,9 @@ pub(crate) struct Args {
     /// Write the full step-by-step trace as JSON.
     #[arg(long, value_name = "OUT.json")]
     trace: Option<PathBuf>,
+    /// Write an interactive replay: one self-contained HTML page.
+    #[arg(long, value_name = "OUT.html")]
+    html: Option<PathBuf>,
 }
 
 pub(crate) fn run(args: Args) -> Result<(), Failure> {
@@ -53,8 +64,15 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
     let prep = Prepared::new(config).map_err(Failure::config)?;
     let seed = MissionSeed { master: args.seed, mission: args.mission };
     let world = sample_world(&prep.config, &seed);
-    let (record, trace) = fly(&prep, &world, &seed, args.scorer, true).map_err(Failure::runtime)?;
-    let Some(trace) = trace else { return Err(Failure::runtime("the mission returned no trace")) };
+    // A replay records every live hypothesis at every step; the trace is the same either way.
+    let (record, trace, live) = if args.html.is_some() {
+        let (record, live) = fly_live(&prep, &world, &seed, args.scorer).map_err(Failure::runtime)?;
+        (record, live.trace.clone(), Some(live))
+    } else {
+        let (record, trace) = fly(&prep, &world, &seed, args.scorer, true).map_err(Failure::runtime)?;
+        let Some(trace) = trace else { return Err(Failure::runtime("the mission returned no trace")) };
+        (record, trace, None)
+    };
     println!(
         "mission {} of seed {} with {}: {} — final distance {:.2} m (success radius {} m)",
         args.mission,
@@ -103,6 +121,21 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         let svg = naps_experiment::render::mission_svg(&trace, &prep.config, &title);
         write_atomic(path, svg.as_bytes())?;
         println!("  picture written to {}", path.display());
+    }
+    if let (Some(path), Some(live)) = (&args.html, &live) {
+        let title = format!(
+            "NAPS replay: mission {} of seed {} — {} — {}",
+            args.mission,
+            args.seed,
+            args.scorer,
+            if record.success { "success" } else { "failure" }
+        );
+        let data =
+            ReplayData::simulated(live, &prep.config, (args.seed, args.mission), &title, ReplayOptions::default())
+                .map_err(Failure::runtime)?;
+        let page = naps_experiment::replay::page::html(&data).map_err(Failure::runtime)?;
+        write_atomic(path, page.as_bytes())?;
+        println!("  replay written to {} ({} kB)", path.display(), page.len().div_ceil(1000));
     }
     Ok(())
 }

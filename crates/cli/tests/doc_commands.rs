@@ -87,6 +87,7 @@ fn sample(sub: &str, flag: Option<&str>, word: &str) -> Option<&'static str> {
         (Some("--config" | "--check"), _) => "my.toml",
         (Some("--svg"), _) => "out/doc.svg",
         (Some("--trace"), _) => "out/trace.json",
+        (Some("--html"), _) => "out/replay.html",
         (Some("--mean"), _) => "12,2",
         (Some("--cov"), _) => "1.2,0.3,0.8",
         (Some("--range"), _) => "20",
