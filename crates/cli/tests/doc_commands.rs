@@ -295,7 +295,7 @@ fn scratch() -> PathBuf {
         std::fs::copy(&path, dir.join("fixtures/figures").join(path.file_name().unwrap())).unwrap();
     }
     std::fs::copy(root().join("fixtures/ablation.toml"), dir.join("fixtures/ablation.toml")).unwrap();
-    for sub in ["fixtures/profiles", "fixtures/scenarios", "fixtures/sweeps"] {
+    for sub in ["fixtures/profiles", "fixtures/scenarios", "fixtures/sweeps", "fixtures/comparisons"] {
         std::fs::create_dir_all(dir.join(sub)).unwrap();
         for entry in std::fs::read_dir(root().join(sub)).unwrap() {
             let path = entry.unwrap().path();
