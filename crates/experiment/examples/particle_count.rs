@@ -36,24 +36,36 @@ struct Args {
     config: Option<String>,
 }
 
-fn args() -> Args {
+fn args() -> Result<Args, String> {
     let mut a = Args { missions: 200, seed: 1, counts: vec![50, 100, 200, 500, 1000], config: None };
     let mut it = std::env::args().skip(1);
+    let number = |flag: &str, v: &str| v.trim().parse::<u64>().map_err(|e| format!("{flag} {v}: {e}"));
     while let Some(flag) = it.next() {
-        let value = it.next().unwrap_or_else(|| panic!("{flag} needs a value"));
+        let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
         match flag.as_str() {
-            "--missions" => a.missions = value.parse().unwrap(),
-            "--seed" => a.seed = value.parse().unwrap(),
-            "--counts" => a.counts = value.split(',').map(|c| c.trim().parse().unwrap()).collect(),
+            "--missions" => a.missions = number(&flag, &value)?,
+            "--seed" => a.seed = number(&flag, &value)?,
+            "--counts" => {
+                a.counts = value
+                    .split(',')
+                    .map(|c| c.trim().parse::<i64>().map_err(|e| format!("--counts {value}: '{c}': {e}")))
+                    .collect::<Result<_, _>>()?;
+            }
             "--config" => a.config = Some(value),
-            other => panic!("unknown flag {other}"),
+            other => return Err(format!("unknown flag {other} (expected --missions, --seed, --counts, --config)")),
         }
     }
-    a
+    if a.missions == 0 {
+        return Err("--missions 0: must be >= 1".into());
+    }
+    Ok(a)
 }
 
 fn main() {
-    let a = args();
+    let a = args().unwrap_or_else(|e| {
+        eprintln!("particle_count: {e}");
+        std::process::exit(2)
+    });
     let base = match &a.config {
         Some(path) => Config::from_toml_str(&std::fs::read_to_string(path).unwrap(), path).unwrap(),
         None => Config::baseline(),
