@@ -110,26 +110,21 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         write_atomic(path, text.as_bytes())?;
         println!("  trace written to {}", path.display());
     }
+    // One title for the picture and the replay.
+    let title = format!(
+        "mission {} of seed {} — {} — {}",
+        args.mission,
+        args.seed,
+        args.scorer,
+        if record.success { "success" } else { "failure" }
+    );
     if let Some(path) = &args.svg {
-        let title = format!(
-            "mission {} of seed {} — {} — {}",
-            args.mission,
-            args.seed,
-            args.scorer,
-            if record.success { "success" } else { "failure" }
-        );
         let svg = naps_experiment::render::mission_svg(&trace, &prep.config, &title);
         write_atomic(path, svg.as_bytes())?;
         println!("  picture written to {}", path.display());
     }
     if let (Some(path), Some(live)) = (&args.html, &live) {
-        let title = format!(
-            "NAPS replay: mission {} of seed {} — {} — {}",
-            args.mission,
-            args.seed,
-            args.scorer,
-            if record.success { "success" } else { "failure" }
-        );
+        let title = format!("NAPS replay: {title}");
         let data =
             ReplayData::simulated(live, &prep.config, (args.seed, args.mission), &title, ReplayOptions::default())
                 .map_err(Failure::runtime)?;
