@@ -45,23 +45,20 @@ pub(super) struct Particles {
     sector: Sector,
     histories: Vec<Option<Arc<Node>>>,
     diagnostics: ParticleDiagnostics,
-    ess_sum: f64,
 }
 
 impl Particles {
     pub(super) fn new(filter: ParticleFilter, sector: Sector) -> Self {
         let histories = vec![None; filter.len()];
-        let diagnostics = ParticleDiagnostics { min_ess_fraction: 1.0, ..ParticleDiagnostics::default() };
-        Particles { filter, sector, histories, diagnostics, ess_sum: 0.0 }
+        // Before any step the weights are uniform: ESS/N = 1.
+        let diagnostics =
+            ParticleDiagnostics { mean_ess_fraction: 1.0, min_ess_fraction: 1.0, ..ParticleDiagnostics::default() };
+        Particles { filter, sector, histories, diagnostics }
     }
 
     /// The diagnostics so far.
     pub(super) fn diagnostics(&self) -> ParticleDiagnostics {
-        let d = self.diagnostics;
-        ParticleDiagnostics {
-            mean_ess_fraction: if d.steps == 0 { 1.0 } else { self.ess_sum / f64::from(d.steps) },
-            ..d
-        }
+        self.diagnostics
     }
 
     /// One filter step; each particle's history follows its parent.
@@ -73,9 +70,10 @@ impl Particles {
         let d = &mut self.diagnostics;
         d.steps += 1;
         d.resamplings += u32::from(report.resamplings > 0);
+        // The running mean; the first step replaces the initial 1.
+        d.mean_ess_fraction += (fraction - d.mean_ess_fraction) / f64::from(d.steps);
         d.min_ess_fraction = d.min_ess_fraction.min(fraction);
         d.failed_particles += report.failed_particles as u64;
-        self.ess_sum += fraction;
         let parents = self.filter.parents().to_vec();
         let previous = std::mem::take(&mut self.histories);
         self.histories = (0..self.filter.len())

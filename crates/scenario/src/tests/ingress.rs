@@ -184,11 +184,7 @@ fn inside(pts: &[Vec2], r: f64, (lo, hi): (Vec2, Vec2)) -> Result<(), String> {
 
 #[test]
 fn the_mission_region_holds_everything_a_turned_mission_reaches() {
-    let scenario = compass()
-        .with_override("world.feature_sigma_e", f(5.0))
-        .unwrap()
-        .with_override("world.feature_sigma_n", f(5.0))
-        .unwrap();
+    let scenario = stated_sigma_5m(compass());
     let mut configs = vec![compass(), scenario];
     for (path, value) in [
         ("world.cols", i(7)),

@@ -115,6 +115,11 @@ fn derived_quantities() {
 
 // ---------------------------------------------------------------- validation
 
+/// `c` with the Table 4.2 scenario's stated feature σ of 5 m on both axes.
+fn stated_sigma_5m(c: Config) -> Config {
+    c.with_override("world.feature_sigma_e", f(5.0)).unwrap().with_override("world.feature_sigma_n", f(5.0)).unwrap()
+}
+
 fn f(v: f64) -> Value {
     Value::Float(v)
 }

@@ -320,11 +320,7 @@ fn files_that_are_not_text_are_refused_with_their_place() {
 /// a-priori map, the target and the start do not move.
 #[test]
 fn the_truth_scale_scales_only_the_deviation_of_the_truth() {
-    let stated = base()
-        .with_override("world.feature_sigma_e", f(5.0))
-        .unwrap()
-        .with_override("world.feature_sigma_n", f(5.0))
-        .unwrap();
+    let stated = stated_sigma_5m(base());
     for mission in 0..20 {
         let seed = MissionSeed::new(4, mission);
         let one = sample_world(&stated, &seed);
