@@ -125,7 +125,7 @@ pub use gates::Gates;
 pub use innovations::{Innovations, MatrixPrediction};
 pub use jcbb::{JcbbConfig, JcbbOutcome, SearchStats, TieBreak, jcbb};
 pub use nn::nearest_neighbour;
-pub use state::{Association, Baseline, Measurement, MeasurementNoise, Method, StatePrediction, StepOutcome};
+pub use state::{Association, Baseline, Measurement, MeasurementNoise, Method, StatePrediction, StepOutcome, Unpaired};
 
 /// What can go wrong here; every variant carries the values that caused it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -243,6 +243,15 @@ pub struct Baseline {
     pub noise: MeasurementNoise,
 }
 
+/// What the filter step does with a measurement paired with no feature.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unpaired {
+    /// Augment the map with it (the tree's star: a new feature).
+    NewFeature,
+    /// Drop it as a false alarm (a complete map among clutter).
+    Discard,
+}
+
 /// The association of one scan.
 #[derive(Debug, Clone)]
 pub struct Association {
@@ -276,8 +285,9 @@ impl Association {
 pub struct StepOutcome {
     /// Per measurement, the feature it was paired with, `None`: a new feature.
     pub assignment: Vec<Option<usize>>,
-    /// Per measurement, its feature after the step (paired or created).
-    pub features: Vec<usize>,
+    /// Per measurement, its feature after the step (paired or created;
+    /// `None`: unpaired and discarded under [`Unpaired::Discard`]).
+    pub features: Vec<Option<usize>>,
     /// The joint `νᵀS_J⁻¹ν` of the pairings (0 for none).
     pub mahalanobis_sq: f64,
     /// The JCBB search's counters (`None` for nearest neighbour).
@@ -336,6 +346,21 @@ impl Baseline {
         odometry_cov: &Mat3,
         scan: &[Measurement],
     ) -> Result<StepOutcome, BaselineError> {
+        self.step_with(state, control, odometry_cov, scan, Unpaired::NewFeature)
+    }
+
+    /// [`Baseline::step`] with the unpaired measurements treated as `unpaired` says.
+    ///
+    /// # Errors
+    /// As [`Baseline::step`].
+    pub fn step_with(
+        &self,
+        state: &mut SlamState,
+        control: &Pose2,
+        odometry_cov: &Mat3,
+        scan: &[Measurement],
+        unpaired: Unpaired,
+    ) -> Result<StepOutcome, BaselineError> {
         let mut next = state.clone();
         next.predict(control, odometry_cov)?;
         let association = self.associate(&next, scan)?;
@@ -344,9 +369,12 @@ impl Baseline {
         }
         let mut features = Vec::with_capacity(scan.len());
         for (m, a) in scan.iter().zip(&association.assignment) {
-            features.push(match *a {
-                Some(f) => f,
-                None => next.augment_mounted(&m.z, &self.noise.at(m.z.range), &m.mount)?,
+            features.push(match (*a, unpaired) {
+                (Some(f), _) => Some(f),
+                (None, Unpaired::NewFeature) => {
+                    Some(next.augment_mounted(&m.z, &self.noise.at(m.z.range), &m.mount)?)
+                }
+                (None, Unpaired::Discard) => None,
             });
         }
         *state = next;

@@ -64,7 +64,7 @@ fn the_step_is_predict_update_augment() {
 
         let out = baseline.step(&mut state, &u, &q(), &scan).unwrap();
         assert_eq!(out.assignment, assignment, "{:?}", baseline.method);
-        assert_eq!(out.features, [0, created, 2]);
+        assert_eq!(out.features, [Some(0), Some(created), Some(2)]);
         assert_eq!(out.mahalanobis_sq, d2);
         assert_eq!(out.search.is_some(), matches!(baseline.method, Method::Jcbb(_)));
         assert!(same_state(&state, &manual), "the step is not predict, update, augment");
@@ -132,7 +132,7 @@ fn swept_measurements_are_predicted_from_their_sweep() {
     let lonely = [Measurement::new(RangeBearing::new(6.0, 0.5), footprint.mount(0))];
     let out = Baseline::jcbb(0.95, noise()).step(&mut s, &Pose2::identity(), &Mat3::zeros(), &lonely).unwrap();
     let expected = sensor::inverse_observe(&state.robot().compose(&footprint.mount(0)), &lonely[0].z);
-    assert!((s.feature(out.features[0]).unwrap() - expected).norm() < 1e-12);
+    assert!((s.feature(out.features[0].unwrap()).unwrap() - expected).norm() < 1e-12);
 }
 
 #[test]

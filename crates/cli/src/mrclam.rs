@@ -1,7 +1,8 @@
 //! `naps mrclam`: the UTIAS MRCLAM datasets (real data) — calibrate the camera.
 use super::Failure;
 use super::common::write_atomic;
-use naps_mrclam::{CalibrateOptions, Dataset, MrclamError, SensorProfile, calibrate};
+use naps_experiment::realdata::{self, DetectionSet, MapChange, RealDataOptions, RealEstimator};
+use naps_mrclam::{CalibrateOptions, DATASET6_PROFILE, Dataset, MrclamError, SensorProfile, calibrate};
 use std::path::PathBuf;
 
 /// The help text after the subcommands of `naps mrclam`.
@@ -11,6 +12,15 @@ Barfoot, Liu, IJRR 30(8) 2011): any of the nine dataset directories, as distribu
 (Barcodes.dat, Landmark_Groundtruth.dat, Robot{i}_{Groundtruth,Odometry,Measurement}.dat).
 docs/REALDATA.md describes the reader's behaviours and the calibrated numbers.
 
+`run` flies the estimators over a robot's log with the barcodes hidden: segments of
+--horizon seconds every --segment-every seconds, each flown --seeds times from a perturbed
+a-priori map (true tubes + N(0, map-sigma^2)) and an uncertain start (true pose +
+N(0, P0)), every estimator on the same draw (paired). Association is scored against the
+barcodes, pose against the Vicon truth (docs/REALDATA.md defines every column). The camera
+is the --profile (default: the committed dataset-6 calibration, used unchanged on every
+dataset). `known` reads the barcodes (the upper bound); with --detections landmarks the
+other robots are removed by their barcode class (an oracle).
+
 `calibrate` measures the camera against the Vicon ground truth: the field of view, per-robot
 blind bearings, P_D by range and bearing on the camera clock (unlogged empty frames put
 back), range and bearing noise by range, and P(detect | detected before) vs
@@ -19,8 +29,9 @@ stdout).
 
 A malformed file is reported with its name, line number, field and text (exit 2).
 
-Example:
-  naps mrclam calibrate --data fixtures/mrclam/dataset6-excerpt --robots 1,2 --out out/excerpt-profile.toml";
+Examples:
+  naps mrclam calibrate --data fixtures/mrclam/dataset6-excerpt --robots 1,2 --out out/excerpt-profile.toml
+  naps mrclam run --data fixtures/mrclam/dataset6-excerpt --robots 2 --seeds 2 --horizon 30 --segment-every 10 --skip 5";
 
 /// Arguments of `naps mrclam` (help text in [`AFTER_HELP`]).
 #[derive(Debug, clap::Args)]
@@ -34,6 +45,95 @@ pub(crate) struct Args {
 enum Sub {
     /// Calibrate the camera of a dataset against its ground truth; write the sensor profile (TOML).
     Calibrate(CalibrateArgs),
+    /// Fly the estimators over the robots' logs with the barcodes hidden; score association and pose.
+    Run(Box<RunArgs>),
+}
+
+#[derive(Debug, clap::Args)]
+struct RunArgs {
+    /// The dataset directory.
+    #[arg(long, value_name = "DIR")]
+    data: PathBuf,
+
+    /// The sensor profile (default: the committed dataset-6 calibration).
+    #[arg(long, value_name = "FILE")]
+    profile: Option<PathBuf>,
+
+    /// The robots, comma-separated (default: all of the dataset's).
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    robots: Option<Vec<u32>>,
+
+    /// Draws (map and start) per segment.
+    #[arg(long, default_value_t = 4)]
+    seeds: u64,
+
+    /// The master seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+
+    /// σ of the a-priori map's tubes, metres.
+    #[arg(long, default_value_t = 0.10)]
+    map_sigma: f64,
+
+    /// σ of the start position, metres.
+    #[arg(long, default_value_t = 1.0)]
+    start_sigma: f64,
+
+    /// σ of the start heading, radians.
+    #[arg(long, default_value_t = 0.3)]
+    start_heading_sigma: f64,
+
+    /// The estimators, comma-separated: known, dr, nn, jcbb, pos, ums, naps, naps_pd (default: all).
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    estimators: Option<Vec<RealEstimator>>,
+
+    /// Detections given: all (other robots are clutter) or landmarks (robots removed by barcode: an oracle).
+    #[arg(long, default_value = "all", value_parser = ["all", "landmarks"])]
+    detections: String,
+
+    /// Map change: none, removed (one tube seen in the segment left out of the map), phantom (one added 0.18 m from one).
+    #[arg(long, default_value = "none", value_parser = ["none", "removed", "phantom"])]
+    map_change: String,
+
+    /// Segment length, seconds.
+    #[arg(long, default_value_t = 120.0)]
+    horizon: f64,
+
+    /// A segment starts every this many seconds.
+    #[arg(long, default_value_t = 30.0)]
+    segment_every: f64,
+
+    /// The first segment starts this long after the robot's first frame.
+    #[arg(long, default_value_t = 30.0)]
+    skip: f64,
+
+    /// λ of the tree, nats per match (docs/REALDATA.md derives 6 from P_D and the clutter density).
+    #[arg(long, default_value_t = 6.0)]
+    match_weight: f64,
+
+    /// A scenario TOML whose estimator.* and negative_info.* keys override the baseline's.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+
+    /// Write the report (summary, paired comparisons, every run) as JSON.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+
+    /// Write an SVG of the first draw of the first N segments of each robot into --svg-dir.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    svg: usize,
+
+    /// Where the SVGs go.
+    #[arg(long, value_name = "DIR", default_value = "out/mrclam")]
+    svg_dir: PathBuf,
+
+    /// Children per parent in the trees: N (the N best by individual score) or `all` (the thesis' tree; slow on real frames).
+    #[arg(long, value_name = "N|all", default_value = "30")]
+    children: String,
+
+    /// What an unmatched detection becomes in the trees and the single filters: clutter (dropped) or feature (mapped, as in the thesis).
+    #[arg(long, default_value = "clutter", value_parser = ["clutter", "feature"])]
+    unmatched: String,
 }
 
 #[derive(Debug, clap::Args)]
@@ -61,7 +161,90 @@ fn failure(e: MrclamError) -> Failure {
 }
 
 pub(crate) fn run(args: Args) -> Result<(), Failure> {
-    let Sub::Calibrate(a) = args.command;
+    match args.command {
+        Sub::Calibrate(a) => run_calibrate(a),
+        Sub::Run(a) => run_run(*a),
+    }
+}
+
+fn run_run(a: RunArgs) -> Result<(), Failure> {
+    let data = Dataset::from_dir(&a.data).map_err(failure)?;
+    let profile = match &a.profile {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).map_err(|e| Failure::config(format!("--profile {}: {e}", p.display())))?;
+            SensorProfile::from_toml(&text, &p.display().to_string()).map_err(failure)?
+        }
+        None => SensorProfile::from_toml(DATASET6_PROFILE, "the embedded dataset-6 profile").map_err(failure)?,
+    };
+    let options = RealDataOptions {
+        robots: a.robots,
+        seeds: a.seeds,
+        master_seed: a.seed,
+        map_sigma: a.map_sigma,
+        start_sigma: [a.start_sigma, a.start_heading_sigma],
+        segment_every: a.segment_every,
+        horizon: a.horizon,
+        skip: a.skip,
+        estimators: a.estimators.unwrap_or_else(|| RealEstimator::ALL.to_vec()),
+        detections: if a.detections == "landmarks" { DetectionSet::Landmarks } else { DetectionSet::All },
+        map_change: match a.map_change.as_str() {
+            "removed" => MapChange::Removed,
+            "phantom" => MapChange::Phantom,
+            _ => MapChange::None,
+        },
+        match_weight: a.match_weight,
+        children: match a.children.as_str() {
+            "all" => naps_hypotheses::Children::All,
+            n => match n.parse::<usize>() {
+                Ok(k) if k >= 1 => naps_hypotheses::Children::Best(k),
+                _ => return Err(Failure::config(format!("--children {n:?}: expected a count >= 1 or \"all\""))),
+            },
+        },
+        unmatched: if a.unmatched == "feature" {
+            naps_hypotheses::Unmatched::NewFeature
+        } else {
+            naps_hypotheses::Unmatched::Clutter
+        },
+        pictures: a.svg,
+        base: super::common::load_config(a.config.as_deref())?,
+        ..RealDataOptions::default()
+    };
+    let t = std::time::Instant::now();
+    let report = realdata::run(&data, &profile, &options, Some(&naps_experiment::realdata::pd::model))
+        .map_err(|e| match e {
+            realdata::RealDataError::Mrclam(e) => failure(e),
+            realdata::RealDataError::Experiment(e) => Failure::runtime(e),
+            e => Failure::config(e),
+        })?;
+    let wall = t.elapsed().as_secs_f64();
+    print!("{}", report.table());
+    let runs = report.rows.iter().map(|r| r.run).max().map_or(0, |m| m + 1);
+    eprintln!(
+        "{runs} runs × {} estimators in {wall:.1} s on {} threads",
+        options.estimators.len(),
+        rayon::current_num_threads()
+    );
+    for (e, mean, max, per_frame) in report.timing() {
+        eprintln!("  {:<8} {:.3} s per run (max {:.3} s), {:.3} ms per frame", e.name(), mean, max, per_frame);
+    }
+    if !report.pictures.is_empty() {
+        std::fs::create_dir_all(&a.svg_dir)
+            .map_err(|e| Failure::runtime(format!("--svg-dir {}: {e}", a.svg_dir.display())))?;
+        for (name, svg) in &report.pictures {
+            write_atomic(&a.svg_dir.join(name), svg.as_bytes())?;
+        }
+        println!("pictures: {} in {}", report.pictures.len(), a.svg_dir.display());
+    }
+    if let Some(path) = &a.json {
+        let text = serde_json::to_string_pretty(&report).map_err(Failure::runtime)?;
+        write_atomic(path, text.as_bytes())?;
+        println!("report:   {}", path.display());
+    }
+    Ok(())
+}
+
+fn run_calibrate(a: CalibrateArgs) -> Result<(), Failure> {
     let data = Dataset::from_dir(&a.data).map_err(failure)?;
     let options = CalibrateOptions { robots: a.robots, ..CalibrateOptions::default() };
     let profile = calibrate(&data, &options).map_err(failure)?;

@@ -33,6 +33,7 @@
 pub mod ablation;
 pub mod estimator;
 pub mod mission;
+pub mod realdata;
 pub mod render;
 pub mod replay;
 pub mod run;

@@ -71,6 +71,8 @@ impl Prepared {
                 },
             },
             max_assignments: config.estimator.max_assignments,
+            children: naps_hypotheses::Children::All,
+            unmatched: naps_hypotheses::Unmatched::NewFeature,
             distance: match config.estimator.distance {
                 naps_scenario::Distance::Squared => DistanceScale::Squared,
                 naps_scenario::Distance::HalfSquared => DistanceScale::HalfSquared,

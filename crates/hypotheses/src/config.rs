@@ -188,6 +188,27 @@ pub enum MatchReward {
     PerFeature,
 }
 
+/// Which joint assignments of a scan become children of a parent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Children {
+    /// Every gated joint assignment (up to `max_assignments`): the thesis' tree.
+    All,
+    /// The `k` best by their additive individual score `Σ_j (λ·[rewarded] − D(d²_j))`,
+    /// found by branch and bound (`tree/kbest.rs`); exact when a parent has at most `k`.
+    Best(usize),
+}
+
+/// What the star branch (a measurement matched to no feature) means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Unmatched {
+    /// A new feature, added to the map (the thesis: the map is incomplete).
+    NewFeature,
+    /// A false alarm: nothing is added (a complete a-priori map among moving clutter).
+    Clutter,
+}
+
 /// Settings of the negative-information term.
 #[derive(Debug, Clone)]
 pub struct NiSettings {
@@ -242,4 +263,8 @@ pub struct TreeConfig {
     /// Safety cap on joint assignments enumerated per hypothesis and step
     /// (counted in the diagnostics when reached).
     pub max_assignments: usize,
+    /// Which joint assignments become children ([`Children::All`] in the simulator).
+    pub children: Children,
+    /// What an unmatched measurement becomes ([`Unmatched::NewFeature`] in the simulator).
+    pub unmatched: Unmatched,
 }

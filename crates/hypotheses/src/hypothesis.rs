@@ -42,6 +42,8 @@ pub enum Association {
     Matched(usize),
     /// The star branch: a new feature, created at this index.
     New(usize),
+    /// The star branch under `Unmatched::Clutter`: a false alarm, no feature.
+    Clutter,
 }
 
 /// The associations a hypothesis chose at one step; a persistent list, so

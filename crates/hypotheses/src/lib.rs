@@ -51,8 +51,8 @@ mod hypothesis;
 mod tree;
 
 pub use config::{
-    DistanceScale, GridSettings, MatchCount, MatchReward, NiMethod, NiSettings, NiState, Scorer, SharedProbability,
-    TreeConfig,
+    Children, DistanceScale, GridSettings, MatchCount, MatchReward, NiMethod, NiSettings, NiState, Scorer,
+    SharedProbability, TreeConfig, Unmatched,
 };
 pub use diagnostics::{Diagnostics, StepReport};
 pub use hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms, StepAssociations};

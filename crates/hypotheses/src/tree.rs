@@ -2,12 +2,13 @@
 
 mod bounds;
 mod explain;
+mod kbest;
 mod ni;
 
 pub use explain::{ExplainError, FeatureEvidence};
 
 use crate::TreeError;
-use crate::config::{MatchCount, MatchReward, NiMethod, NiState, TreeConfig};
+use crate::config::{Children, MatchCount, MatchReward, NiMethod, NiState, TreeConfig, Unmatched};
 use crate::diagnostics::{Diagnostics, StepReport};
 use crate::hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms};
 use bounds::{ChildFrame, Gate, ParentBounds, bhattacharyya_surely_below};
@@ -349,11 +350,33 @@ impl HypothesisTree {
         }
         // Associator: joint assignments of distinct features or the star.
         let mut assignments: Vec<Box<[Option<usize>]>> = Vec::new();
-        let mut current = vec![None; m];
-        let mut capped = false;
-        enumerate(&candidates, 0, &mut current, &mut assignments, self.config.max_assignments, &mut capped);
-        if capped {
-            diag.assignment_cap_hits += 1;
+        match self.config.children {
+            Children::All => {
+                let mut current = vec![None; m];
+                let mut capped = false;
+                enumerate(&candidates, 0, &mut current, &mut assignments, self.config.max_assignments, &mut capped);
+                if capped {
+                    diag.assignment_cap_hits += 1;
+                }
+            }
+            Children::Best(k) => {
+                let features: Vec<Vec<usize>> =
+                    candidates.iter().map(|c| c.iter().map(|(f, _)| *f).collect()).collect();
+                let scores: Vec<Vec<f64>> = candidates
+                    .iter()
+                    .enumerate()
+                    .map(|(j, c)| {
+                        c.iter()
+                            .map(|(f, pm)| {
+                                let d2 = pm.mahalanobis_sq(&scan.measurements[j]).unwrap_or(f64::INFINITY);
+                                let reward = if self.rewarded(parent, *f) { cfg.match_weight } else { 0.0 };
+                                reward - cfg.distance.apply(d2)
+                            })
+                            .collect()
+                    })
+                    .collect();
+                assignments = kbest::best(&features, &scores, k);
+            }
         }
         let bounds = self.parent_bounds(parent);
         let footprint = scan.footprint.unwrap_or_else(|| Footprint::single(self.config.sector));
@@ -395,6 +418,23 @@ impl HypothesisTree {
         Ok(())
     }
 
+    /// Whether a match of feature `f` of `parent` earns the reward `λ` (`N_f` counts it).
+    fn rewarded(&self, parent: &Hypothesis, f: usize) -> bool {
+        let cfg = &self.config;
+        let info = &parent.features[f];
+        let counted = match cfg.match_count {
+            MatchCount::APriori => matches!(info.origin, FeatureOrigin::Prior(_)),
+            MatchCount::All => true,
+        };
+        // Per feature: only a feature's first match is rewarded (a
+        // created feature comes with the detection that made it).
+        let first = match info.origin {
+            FeatureOrigin::Prior(_) => info.detections == 0,
+            FeatureOrigin::Created { .. } => info.detections <= 1,
+        };
+        counted && (cfg.match_reward == MatchReward::PerMatch || first)
+    }
+
     /// Scores one joint assignment without building the child.
     fn plan_child(
         &self,
@@ -407,24 +447,7 @@ impl HypothesisTree {
     ) -> Option<ChildPlan> {
         let cfg = &self.config;
         let d = ji.as_ref().map_or(0.0, |j| cfg.distance.apply(j.mahalanobis_sq()));
-        let matches = assignment
-            .iter()
-            .flatten()
-            .filter(|&&f| {
-                let info = &parent.features[f];
-                let counted = match cfg.match_count {
-                    MatchCount::APriori => matches!(info.origin, FeatureOrigin::Prior(_)),
-                    MatchCount::All => true,
-                };
-                // Per feature: only a feature's first match is rewarded (a
-                // created feature comes with the detection that made it).
-                let first = match info.origin {
-                    FeatureOrigin::Prior(_) => info.detections == 0,
-                    FeatureOrigin::Created { .. } => info.detections <= 1,
-                };
-                counted && (cfg.match_reward == MatchReward::PerMatch || first)
-            })
-            .count() as u32;
+        let matches = assignment.iter().flatten().filter(|&&f| self.rewarded(parent, f)).count() as u32;
         let mut view = match &ji {
             Some(j) => Some(j.posterior_view(&parent.state).ok()?),
             None => None,
@@ -547,6 +570,7 @@ impl HypothesisTree {
                     }
                     associations.push(Association::Matched(f));
                 }
+                None if cfg.unmatched == Unmatched::Clutter => associations.push(Association::Clutter),
                 None => {
                     let z = &scan.measurements[j];
                     let idx = h.state.augment_mounted(z, &cfg.noise_at(z.range), &scan.mount(j))?;

@@ -1,13 +1,14 @@
 //! Calibration of the camera against the ground truth: field of view, blind
 //! masks, P_D(range, bearing), noise by range, burstiness.
 
-use crate::frames::{FrameOptions, split};
+use crate::frames::{EstimatorInput, FrameOptions, split};
 use crate::profile::{
-    Burst, Count, DetectionTable, FieldOfView, NoiseBin, NoiseStats, ProfileOptions, RobotProfile, SensorProfile,
+    Burst, Count, DetectionTable, FieldOfView, NoiseBin, NoiseStats, OdometryNoise, ProfileOptions, RobotProfile,
+    SensorProfile,
 };
-use crate::{Dataset, MrclamError, Subject};
+use crate::{Dataset, MrclamError, Subject, Trajectory};
 use naps_geometry::sensor::observe;
-use naps_geometry::{Pose2, Vec2, wrap_angle};
+use naps_geometry::{Pose2, Vec2, pose_difference, wrap_angle};
 
 /// What [`calibrate`] measures with.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,6 +37,8 @@ pub struct CalibrateOptions {
     pub blind_ratio: f64,
     /// … both with at least this many opportunities (50).
     pub blind_min_n: u64,
+    /// Odometry error windows last at least this many seconds (1 s).
+    pub odometry_window: f64,
 }
 
 impl Default for CalibrateOptions {
@@ -54,6 +57,7 @@ impl Default for CalibrateOptions {
             occluder_radius: 0.12,
             blind_ratio: 0.25,
             blind_min_n: 50,
+            odometry_window: 1.0,
         }
     }
 }
@@ -151,6 +155,7 @@ pub fn calibrate(dataset: &Dataset, options: &CalibrateOptions) -> Result<Sensor
         ("gross_bearing", options.gross_bearing),
         ("occluder_radius", options.occluder_radius),
         ("blind_ratio", options.blind_ratio),
+        ("odometry_window", options.odometry_window),
     ] {
         if !(v.is_finite() && v >= 0.0) {
             return Err(invalid(what, v, "must be finite and >= 0"));
@@ -167,9 +172,11 @@ pub fn calibrate(dataset: &Dataset, options: &CalibrateOptions) -> Result<Sensor
     let mut frames_of = Vec::new();
     let mut residuals: Vec<(f64, (f64, f64))> = Vec::new();
     let (mut bearings, mut ranges) = (Vec::new(), Vec::new());
+    let mut odometry = OdometryAccumulator::default();
     for &id in &ids {
         let (input, labels) = split(dataset, id, &options.frames)?;
         let log = dataset.robot(id).ok_or_else(|| invalid("robot", id, "not in the dataset"))?;
+        odometry.add_robot(&input, &log.groundtruth, gap, options.odometry_window);
         let mut rp = RobotProfile {
             id,
             period: input.clock.period,
@@ -325,8 +332,51 @@ pub fn calibrate(dataset: &Dataset, options: &CalibrateOptions) -> Result<Sensor
         burst,
         burst_logged,
         noise,
+        odometry: odometry.finish(options.odometry_window),
         robot: profiles,
     })
+}
+
+/// Sums of squared odometry errors over windows (see [`OdometryNoise`]).
+#[derive(Default)]
+struct OdometryAccumulator {
+    windows: u64,
+    seconds: f64,
+    sq: [f64; 3],
+}
+
+impl OdometryAccumulator {
+    /// Windows of at least `window` seconds between frames with ground truth;
+    /// a frame without ground truth restarts the window.
+    fn add_robot(&mut self, input: &EstimatorInput, truth: &Trajectory, gap: f64, window: f64) {
+        let mut anchor: Option<(f64, Pose2, Pose2)> = None;
+        for frame in &input.frames {
+            let Some(gt) = truth.pose_at(frame.time, gap) else {
+                anchor = None;
+                continue;
+            };
+            match anchor.as_mut() {
+                None => anchor = Some((frame.time, gt, Pose2::new(0.0, 0.0, 0.0))),
+                Some((t0, gt0, odo)) => {
+                    *odo = odo.compose(&frame.increment);
+                    if frame.time - *t0 >= window {
+                        let e = pose_difference(&gt0.inverse().compose(&gt), odo);
+                        for (s, x) in self.sq.iter_mut().zip(e.iter()) {
+                            *s += x * x;
+                        }
+                        self.windows += 1;
+                        self.seconds += frame.time - *t0;
+                        anchor = Some((frame.time, gt, Pose2::new(0.0, 0.0, 0.0)));
+                    }
+                }
+            }
+        }
+    }
+
+    fn finish(&self, window: f64) -> OdometryNoise {
+        let s = |k: usize| if self.seconds > 0.0 { (self.sq[k] / self.seconds).sqrt() } else { 0.0 };
+        OdometryNoise { windows: self.windows, window, seconds: self.seconds, along: s(0), across: s(1), heading: s(2) }
+    }
 }
 
 fn envelope(bearings: &mut [f64], ranges: &mut [f64]) -> FieldOfView {

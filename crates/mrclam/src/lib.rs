@@ -49,6 +49,7 @@
 //! | robust σ | `1.4826 · median(|Δ − median Δ|)` | [`profile::NoiseStats`] |
 //! | occlusion | nearer occluder with `|b′ − b| < atan(ρ/r′)` | [`calibrate`] |
 //! | P_D, burstiness | `detected/n`; `P(d∣d₋₁)`, `P(d∣m₋₁)` | [`profile::Count`], [`profile::Burst`] |
+//! | odometry error | `e = (x_a⁻¹ ⊕ x_b) ⊖ Δ` over ≥ 1 s windows, `σ² = Σe²/ΣΔt` | [`profile::OdometryNoise`] |
 //!
 //! ## Documented behaviours of the reader
 //!
@@ -93,6 +94,11 @@ pub use frames::{
 };
 pub use profile::SensorProfile;
 pub use read::{BarcodeTable, FileReport, GroundTruthPose, Landmark, MeasurementRecord, OdometryRecord};
+
+/// The sensor profile calibrated on the full dataset 6 (all five robots), as
+/// committed in `fixtures/mrclam/dataset6-profile.toml` (a test keeps the two
+/// equal): the default camera of `naps mrclam run` on every dataset.
+pub const DATASET6_PROFILE: &str = include_str!("../dataset6-profile.toml");
 
 /// The README's example, compiled and run as a doctest.
 #[doc = include_str!("../README.md")]

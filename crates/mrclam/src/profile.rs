@@ -99,6 +99,27 @@ impl FieldOfView {
     }
 }
 
+/// The error of the velocity commands against the ground truth, as a random
+/// walk in time: over windows of about [`OdometryNoise::window`] seconds,
+/// `e = (x_GT,a⁻¹ ⊕ x_GT,b) ⊖ Δ_odometry` in the window's start frame, and
+/// `σ² = Σ e² / Σ Δt` per component (so a prediction over `Δt` seconds has
+/// variance `σ²·Δt`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct OdometryNoise {
+    /// Windows measured.
+    pub windows: u64,
+    /// Target window length, seconds.
+    pub window: f64,
+    /// Total time covered, seconds.
+    pub seconds: f64,
+    /// Along-track σ, metres per √s.
+    pub along: f64,
+    /// Cross-track σ, metres per √s.
+    pub across: f64,
+    /// Heading σ, radians per √s.
+    pub heading: f64,
+}
+
 /// What was measured for one robot.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct RobotProfile {
@@ -212,6 +233,10 @@ pub struct SensorProfile {
     pub burst_logged: Burst,
     /// Residuals by true range.
     pub noise: Vec<NoiseBin>,
+    /// The velocity commands' error (pooled robots; absent in profiles
+    /// written before it was measured: zeros).
+    #[serde(default)]
+    pub odometry: OdometryNoise,
     /// Per robot.
     pub robot: Vec<RobotProfile>,
 }
@@ -356,6 +381,23 @@ impl SensorProfile {
                 stats(&bin.stats)
             );
         }
+        let o = &self.odometry;
+        let _ = writeln!(
+            s,
+            "# Velocity commands against the ground truth over {} windows of ~{} s ({:.0} s): a random walk,",
+            o.windows, o.window, o.seconds
+        );
+        let _ = writeln!(s, "# variance sigma^2 * dt per component (along, across: m/sqrt(s); heading: rad/sqrt(s)).");
+        let _ = writeln!(
+            s,
+            "[odometry]\nwindows = {}\nwindow = {}\nseconds = {}\nalong = {}\nacross = {}\nheading = {}\n",
+            o.windows,
+            num(o.window),
+            num(o.seconds),
+            num(o.along),
+            num(o.across),
+            num(o.heading)
+        );
         for r in &self.robot {
             let _ = writeln!(
                 s,

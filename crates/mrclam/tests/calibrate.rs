@@ -109,6 +109,11 @@ fn the_committed_dataset6_profile_reads_back() {
     let p = SensorProfile::from_toml(&text, "dataset6-profile.toml").unwrap();
     assert_eq!((p.dataset.as_str(), p.robots.as_slice()), ("dataset6", &[1, 2, 3, 4, 5][..]));
     assert_eq!(p.to_toml(), text, "written by this version of to_toml (rerun `naps mrclam calibrate`)");
+    assert_eq!(naps_mrclam::DATASET6_PROFILE, text, "the embedded copy is the committed fixture");
+    // The odometry calibration agrees with a rough independent look at the data:
+    // over 1-s windows the heading error of the commands is a few hundredths of a radian.
+    assert!(p.odometry.windows > 1000 && (0.02..0.08).contains(&p.odometry.heading), "{:?}", p.odometry);
+    assert!(p.odometry.along > p.odometry.across, "the commands err more along the track: {:?}", p.odometry);
     // The blind right side of robot 4 (docs/REALDATA.md) is in the mask.
     let r4 = p.robot.iter().find(|r| r.id == 4).unwrap();
     assert!(r4.blind.iter().any(|b| b[0] <= -0.3 && b[1] >= -0.15), "{:?}", r4.blind);

@@ -42,6 +42,7 @@
 
 mod live;
 mod navigator;
+pub(crate) use navigator::{Navigator, StepFailure};
 mod particles;
 
 pub use live::{Evidence, FeatureEstimate, LiveHypothesis, LiveStep, LiveTrace, fly_live};
@@ -54,7 +55,7 @@ use naps_geometry::{Footprint, Mat3, Pose2, RangeBearing, Vec2, wrap_angle};
 use naps_hypotheses::{Association, Diagnostics, HypothesisTree, Scan, ScoreTerms, StepReport};
 use naps_scenario::rng::{MissionSeed, Purpose, poisson, standard_normal, uniform01};
 use naps_scenario::{Plan, World, sample_world};
-use navigator::{Judgement, Navigator, StepFailure};
+use navigator::Judgement;
 use serde::Serialize;
 
 /// How a mission ended.

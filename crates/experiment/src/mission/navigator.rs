@@ -53,8 +53,8 @@ pub(super) fn judge<'h>(
         }
         for (a, s) in associations.iter().zip(sources) {
             let ok = match (a, how) {
-                (Association::New(_), Judgement::Consistent) => true,
-                (Association::New(_), Judgement::Exact) => s.is_none(),
+                (Association::New(_) | Association::Clutter, Judgement::Consistent) => true,
+                (Association::New(_) | Association::Clutter, Judgement::Exact) => s.is_none(),
                 (Association::Matched(f), _) => match origin(*f) {
                     Some(FeatureOrigin::Prior(k)) => *s == Some(k),
                     Some(FeatureOrigin::Created { step, measurement }) => {
@@ -80,7 +80,7 @@ pub(super) fn judge_hypothesis(h: &Hypothesis, truth: &Truth, how: Judgement) ->
 /// One EKF and one association per scan (`naps-baselines`), with the history
 /// the tree would have recorded for it.
 #[derive(Debug, Clone)]
-pub(super) struct Single {
+pub(crate) struct Single {
     baseline: Baseline,
     state: SlamState,
     /// Per feature of `state`, where it came from.
@@ -90,24 +90,26 @@ pub(super) struct Single {
     terms: ScoreTerms,
     count_created: bool,
     squared: bool,
+    unpaired: naps_baselines::Unpaired,
 }
 
 impl Single {
     fn step(&mut self, step: u32, u: &Pose2, q: &Mat3, scan: &Scan) -> Result<(), BaselineError> {
         let measurements = Measurement::from_footprint(&scan.measurements, scan.footprint.as_ref(), &scan.sweeps)?;
-        let outcome = self.baseline.step(&mut self.state, u, q, &measurements)?;
+        let outcome = self.baseline.step_with(&mut self.state, u, q, &measurements, self.unpaired)?;
         let mut associations = Vec::with_capacity(measurements.len());
         for (j, (a, &f)) in outcome.assignment.iter().zip(&outcome.features).enumerate() {
-            match a {
-                Some(_) => {
+            match (a, f) {
+                (Some(_), Some(f)) => {
                     let prior = matches!(self.origins.get(f), Some(FeatureOrigin::Prior(_)));
                     self.terms.matches += u32::from(prior || self.count_created);
                     associations.push(Association::Matched(f));
                 }
-                None => {
+                (None, Some(f)) => {
                     self.origins.push(FeatureOrigin::Created { step, measurement: j });
                     associations.push(Association::New(f));
                 }
+                (_, None) => associations.push(Association::Clutter),
             }
         }
         let d = outcome.mahalanobis_sq;
@@ -121,7 +123,7 @@ impl Single {
 
 /// The estimator of a flight.
 #[derive(Debug, Clone)]
-pub(super) enum Navigator {
+pub(crate) enum Navigator {
     /// The hypothesis tree under one scorer.
     Tree(Box<HypothesisTree>),
     /// A single-hypothesis filter.
@@ -131,7 +133,7 @@ pub(super) enum Navigator {
 }
 
 /// Why a navigator's step failed.
-pub(super) enum StepFailure {
+pub(crate) enum StepFailure {
     /// The estimator cannot go on (every hypothesis failed, or the single
     /// filter's update failed numerically): the mission ends `Extinct`.
     Extinct,
@@ -147,48 +149,69 @@ impl Navigator {
         world: &World,
         seed: &MissionSeed,
     ) -> Result<Self, crate::ExperimentError> {
+        Self::at(prep, estimator, world.nominal_start, &world.initial_cov, &world.prior_map, seed)
+    }
+
+    /// The estimator `estimator` at a believed start `start` (covariance
+    /// `start_cov`) with the a-priori map `prior_map`: the seam a driver of
+    /// recorded data uses (`crate::realdata`), with the same estimators.
+    pub(crate) fn at(
+        prep: &Prepared,
+        estimator: Estimator,
+        start: Pose2,
+        start_cov: &Mat3,
+        prior_map: &[Gaussian2],
+        seed: &MissionSeed,
+    ) -> Result<Self, crate::ExperimentError> {
         if let Estimator::Pf | Estimator::PfNaps = estimator {
             let config = prep.particle_config(estimator == Estimator::PfNaps)?;
-            let filter = ParticleFilter::new(
-                config,
-                world.nominal_start,
-                &world.initial_cov,
-                &world.prior_map,
-                seed.stream(Purpose::Particles),
-            )?;
+            let filter = ParticleFilter::new(config, start, start_cov, prior_map, seed.stream(Purpose::Particles))?;
             return Ok(Navigator::Particle(Box::new(Particles::new(filter, prep.sector))));
         }
         let method = match (estimator.scorer(), estimator) {
-            (Some(scorer), _) => {
-                let tree = HypothesisTree::new(
-                    prep.tree_config(scorer),
-                    world.nominal_start,
-                    &world.initial_cov,
-                    &world.prior_map,
-                )?;
-                return Ok(Navigator::Tree(Box::new(tree)));
-            }
+            (Some(scorer), _) => return Self::with_tree(prep.tree_config(scorer), start, start_cov, prior_map),
             (None, Estimator::Nn) => Method::NearestNeighbour,
             (None, _) => Method::Jcbb(naps_baselines::TieBreak::FirstFound),
         };
-        let mut state = SlamState::new(world.nominal_start, &world.initial_cov).map_err(TreeError::from)?;
-        for g in &world.prior_map {
+        let mut state = SlamState::new(start, start_cov).map_err(TreeError::from)?;
+        for g in prior_map {
             state.add_prior_feature(g).map_err(TreeError::from)?;
         }
         let cfg = &prep.config;
         Ok(Navigator::Single(Box::new(Single {
             baseline: prep.baseline(method),
             state,
-            origins: (0..world.prior_map.len()).map(FeatureOrigin::Prior).collect(),
+            origins: (0..prior_map.len()).map(FeatureOrigin::Prior).collect(),
             history: Vec::new(),
             terms: ScoreTerms::default(),
             count_created: cfg.estimator.count_created_matches,
             squared: matches!(cfg.estimator.distance, naps_scenario::Distance::Squared),
+            unpaired: naps_baselines::Unpaired::NewFeature,
         })))
     }
 
+    /// A single filter that drops its unpaired measurements instead of
+    /// mapping them (the counterpart of the tree's `Unmatched::Clutter`).
+    pub(crate) fn discarding_unpaired(mut self) -> Self {
+        if let Navigator::Single(s) = &mut self {
+            s.unpaired = naps_baselines::Unpaired::Discard;
+        }
+        self
+    }
+
+    /// A tree of the given configuration (a scorer's, or one with its own
+    /// negative-information model) at a believed start.
+    pub(crate) fn with_tree(
+        config: naps_hypotheses::TreeConfig,
+        start: Pose2,
+        start_cov: &Mat3,
+        prior_map: &[Gaussian2],
+    ) -> Result<Self, crate::ExperimentError> {
+        Ok(Navigator::Tree(Box::new(HypothesisTree::new(config, start, start_cov, prior_map)?)))
+    }
+
     /// The tree, if the estimator is one.
-    pub(super) fn tree(&self) -> Option<&HypothesisTree> {
+    pub(crate) fn tree(&self) -> Option<&HypothesisTree> {
         match self {
             Navigator::Tree(t) => Some(t),
             Navigator::Single(_) | Navigator::Particle(_) => None,
@@ -196,7 +219,7 @@ impl Navigator {
     }
 
     /// One step; the tree's report, or `None` for a single filter.
-    pub(super) fn step(
+    pub(crate) fn step(
         &mut self,
         step: u32,
         u: &Pose2,
@@ -225,7 +248,7 @@ impl Navigator {
     }
 
     /// The ML robot pose and its covariance.
-    pub(super) fn robot(&self) -> (Pose2, Mat3) {
+    pub(crate) fn robot(&self) -> (Pose2, Mat3) {
         match self {
             Navigator::Tree(t) => (t.ml().robot(), t.ml().robot_cov()),
             Navigator::Single(s) => (s.state.robot(), s.state.robot_cov()),
@@ -234,7 +257,7 @@ impl Navigator {
     }
 
     /// The position of a-priori feature `k` in the ML map.
-    pub(super) fn feature_position(&self, k: usize) -> Option<Vec2> {
+    pub(crate) fn feature_position(&self, k: usize) -> Option<Vec2> {
         match self {
             Navigator::Tree(t) => t.ml().feature_position(k),
             Navigator::Single(s) => s.state.feature(k).ok(),
@@ -243,7 +266,7 @@ impl Navigator {
     }
 
     /// What the ML hypothesis associated at `step` (if it had measurements).
-    pub(super) fn associations_at(&self, step: u32) -> Option<&[Association]> {
+    pub(crate) fn associations_at(&self, step: u32) -> Option<&[Association]> {
         match self {
             Navigator::Tree(t) => t.ml().associations_at(step),
             Navigator::Single(s) => s.history.last().filter(|(k, _)| *k == step).map(|(_, a)| a.as_slice()),
@@ -251,8 +274,20 @@ impl Navigator {
         }
     }
 
+    /// The ML hypothesis' whole association history, `(step, associations)`
+    /// for the steps with measurements, oldest first.
+    pub(crate) fn ml_history(&self) -> Vec<(u32, Vec<Association>)> {
+        let mut out: Vec<(u32, Vec<Association>)> = match self {
+            Navigator::Tree(t) => t.ml().history().map(|r| (r.step, r.associations.to_vec())).collect(),
+            Navigator::Single(s) => s.history.iter().rev().cloned().collect(),
+            Navigator::Particle(p) => p.best_history(),
+        };
+        out.reverse();
+        out
+    }
+
     /// Hypotheses alive.
-    pub(super) fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         match self {
             Navigator::Tree(t) => t.hypotheses().len(),
             Navigator::Single(_) => 1,
@@ -351,7 +386,7 @@ impl Navigator {
         }
     }
 
-    pub(super) fn diagnostics(&self) -> Diagnostics {
+    pub(crate) fn diagnostics(&self) -> Diagnostics {
         match self {
             Navigator::Tree(t) => *t.diagnostics(),
             Navigator::Single(_) | Navigator::Particle(_) => Diagnostics::default(),

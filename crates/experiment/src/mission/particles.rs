@@ -40,7 +40,7 @@ pub struct ParticleDiagnostics {
 /// The filter, the sector of a one-sweep scan, each particle's history, and
 /// the running diagnostics.
 #[derive(Debug, Clone)]
-pub(super) struct Particles {
+pub(crate) struct Particles {
     filter: ParticleFilter,
     sector: Sector,
     histories: Vec<Option<Arc<Node>>>,
@@ -133,6 +133,14 @@ impl Particles {
             .and_then(|h| h.as_deref())
             .filter(|n| n.step == step)
             .map(|n| n.associations.as_slice())
+    }
+
+    /// The best particle's association history, newest step first.
+    pub(super) fn best_history(&self) -> Vec<(u32, Vec<Association>)> {
+        self.histories
+            .get(self.best())
+            .map(|h| chain(h).map(|n| (n.step, n.associations.to_vec())).collect())
+            .unwrap_or_default()
     }
 
     /// Particles alive.

@@ -315,8 +315,9 @@ fn involved(h: &LiveHypothesis, target: Option<usize>) -> Vec<usize> {
     let mut out: Vec<usize> = h
         .associations
         .iter()
-        .map(|a| match a {
-            Association::Matched(f) | Association::New(f) => *f,
+        .filter_map(|a| match a {
+            Association::Matched(f) | Association::New(f) => Some(*f),
+            Association::Clutter => None,
         })
         .collect();
     if let Evidence::Terms(ts) = &h.evidence {
@@ -358,6 +359,8 @@ fn hypothesis(h: &LiveHypothesis, prior: &[[f64; 5]], full_map: bool, target: Op
             .map(|a| match a {
                 Association::Matched(f) => [*f, 0],
                 Association::New(f) => [*f, 1],
+                // No feature (the simulator's trees never use it; kind 2 for completeness).
+                Association::Clutter => [0, 2],
             })
             .collect(),
         features: keep.into_iter().filter_map(row).collect(),

@@ -31,6 +31,8 @@ pub fn config(scorer: Scorer, method: NiMethod, measurement_noise: Mat2) -> Tree
             evaluate_on: NiState::Posterior,
         },
         max_assignments: 4096,
+        children: naps_hypotheses::Children::All,
+        unmatched: naps_hypotheses::Unmatched::NewFeature,
         distance: DistanceScale::HalfSquared,
         match_reward: MatchReward::PerMatch,
         range_noise_per_metre: 0.0,

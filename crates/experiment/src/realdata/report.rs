@@ -1,0 +1,309 @@
+//! The experiment's outputs: one row per (run, estimator), the summary per
+//! estimator, and the paired comparisons — as a table for people and as
+//! JSON. Timings are kept out of the JSON, so equal options give equal bytes.
+
+use super::score::{Counts, RunScore};
+use super::{DetectionSet, MapChange, RealDataOptions, RealEstimator};
+use crate::stats::{MeanVar, PairedComparison, Proportion, Z95};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+/// One estimator on one run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunRow {
+    /// The robot.
+    pub robot: u32,
+    /// Its segment index.
+    pub segment: usize,
+    /// The draw within the segment.
+    pub seed: u64,
+    /// The run index (the mission index of its seed).
+    pub run: u64,
+    /// The segment's start, dataset seconds.
+    pub start_time: f64,
+    /// Frames flown.
+    pub frames: usize,
+    /// The estimator.
+    pub estimator: RealEstimator,
+    /// Its score.
+    pub score: RunScore,
+    /// Hypotheses alive at the end.
+    pub hypotheses: usize,
+    /// The sensor's ceiling on this run's segment ([`super::score::ceiling`]).
+    pub ceiling: Counts,
+    /// Wall time of the flight, seconds (not serialised).
+    #[serde(skip)]
+    pub seconds: f64,
+}
+
+/// One estimator over every run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// The estimator.
+    pub estimator: RealEstimator,
+    /// Runs.
+    pub runs: u64,
+    /// Final-ML association counts, pooled.
+    pub final_: Counts,
+    /// Online association counts, pooled.
+    pub online: Counts,
+    /// Successes against the known-association EKF.
+    pub success: Proportion,
+    /// Successes against the raw ground truth.
+    pub success_gt: Proportion,
+    /// Runs where it died.
+    pub extinct: u64,
+    /// Median ATE, metres.
+    pub ate_median: Option<f64>,
+    /// Median of ATE / the known-association EKF's ATE on the same run.
+    pub ate_ratio_median: Option<f64>,
+    /// 90th percentile of that ratio.
+    pub ate_ratio_p90: Option<f64>,
+}
+
+/// `a − b` of two estimators on the same runs.
+#[derive(Debug, Clone, Serialize)]
+pub struct Paired {
+    /// The first estimator.
+    pub a: RealEstimator,
+    /// The second.
+    pub b: RealEstimator,
+    /// Success, paired.
+    pub success: PairedComparison,
+    /// Mean over segments of the per-segment mean difference of final tube precision.
+    pub precision_difference: f64,
+    /// Its standard error over segments.
+    pub precision_se: f64,
+    /// Segments with a precision for both.
+    pub segments: u64,
+}
+
+/// Everything the experiment measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Map σ, start σ, detections, map change, seeds, λ.
+    pub setting: Setting,
+    /// Per estimator.
+    pub summaries: Vec<Summary>,
+    /// Paired comparisons.
+    pub paired: Vec<Paired>,
+    /// The sensor's ceiling, pooled over the runs (counted once per run).
+    pub ceiling: Counts,
+    /// Every row.
+    pub rows: Vec<RunRow>,
+    /// `(file name, SVG)` of the runs drawn (not serialised).
+    #[serde(skip)]
+    pub pictures: Vec<(String, String)>,
+}
+
+/// The options that define the numbers.
+#[derive(Debug, Clone, Serialize)]
+pub struct Setting {
+    /// σ_m.
+    pub map_sigma: f64,
+    /// σ of the start.
+    pub start_sigma: [f64; 2],
+    /// Detections given.
+    pub detections: DetectionSet,
+    /// Map change.
+    pub map_change: MapChange,
+    /// Draws per segment.
+    pub seeds: u64,
+    /// Master seed.
+    pub master_seed: u64,
+    /// λ.
+    pub match_weight: f64,
+    /// Segment spacing and length, seconds.
+    pub segment_every: f64,
+    /// Horizon.
+    pub horizon: f64,
+}
+
+fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[((v.len() - 1) as f64 * q).round() as usize])
+}
+
+/// The pairs compared, when both were flown.
+const PAIRS: [(RealEstimator, RealEstimator); 6] = [
+    (RealEstimator::Naps, RealEstimator::Pos),
+    (RealEstimator::NapsPd, RealEstimator::Pos),
+    (RealEstimator::NapsPd, RealEstimator::Naps),
+    (RealEstimator::Ums, RealEstimator::Pos),
+    (RealEstimator::Pos, RealEstimator::Jcbb),
+    (RealEstimator::Pos, RealEstimator::Nn),
+];
+
+impl Report {
+    /// Summarises `rows` (in run order).
+    pub fn new(rows: Vec<RunRow>, o: &RealDataOptions) -> Self {
+        let by_run: BTreeMap<(u64, RealEstimator), &RunRow> = rows.iter().map(|r| ((r.run, r.estimator), r)).collect();
+        let known_ate = |run: u64| by_run.get(&(run, RealEstimator::Known)).and_then(|r| r.score.ate);
+        let mut summaries = Vec::new();
+        for &e in &o.estimators {
+            let mine: Vec<&RunRow> = rows.iter().filter(|r| r.estimator == e).collect();
+            let mut s = Summary {
+                estimator: e,
+                runs: mine.len() as u64,
+                final_: Counts::default(),
+                online: Counts::default(),
+                success: Proportion::default(),
+                success_gt: Proportion::default(),
+                extinct: 0,
+                ate_median: None,
+                ate_ratio_median: None,
+                ate_ratio_p90: None,
+            };
+            let (mut ates, mut ratios) = (Vec::new(), Vec::new());
+            for r in &mine {
+                s.final_.add(&r.score.final_);
+                s.online.add(&r.score.online);
+                s.success.n += 1;
+                s.success.successes += u64::from(r.score.success);
+                s.success_gt.n += 1;
+                s.success_gt.successes += u64::from(r.score.success_gt);
+                s.extinct += u64::from(r.score.extinct);
+                // A dead estimator's ATE is infinite: it counts in the median as the worst.
+                let ate = r.score.ate.unwrap_or(f64::INFINITY);
+                ates.push(ate);
+                if let Some(k) = known_ate(r.run).filter(|k| *k > 0.0) {
+                    ratios.push(ate / k);
+                }
+            }
+            s.ate_median = quantile(&mut ates, 0.5);
+            s.ate_ratio_median = quantile(&mut ratios, 0.5);
+            s.ate_ratio_p90 = quantile(&mut ratios, 0.9);
+            summaries.push(s);
+        }
+        let mut paired = Vec::new();
+        for (a, b) in PAIRS {
+            if !(o.estimators.contains(&a) && o.estimators.contains(&b)) {
+                continue;
+            }
+            let mut success = PairedComparison::default();
+            let mut per_segment: BTreeMap<(u32, usize), MeanVar> = BTreeMap::new();
+            for r in rows.iter().filter(|r| r.estimator == a) {
+                let Some(rb) = by_run.get(&(r.run, b)) else { continue };
+                success.record(r.score.success, rb.score.success);
+                if let (Some(pa), Some(pb)) = (r.score.final_.precision(), rb.score.final_.precision()) {
+                    per_segment.entry((r.robot, r.segment)).or_default().push(pa - pb);
+                }
+            }
+            let mut over = MeanVar::default();
+            for m in per_segment.values() {
+                over.push(m.mean());
+            }
+            paired.push(Paired {
+                a,
+                b,
+                success,
+                precision_difference: over.mean(),
+                precision_se: over.standard_error(),
+                segments: per_segment.len() as u64,
+            });
+        }
+        let setting = Setting {
+            map_sigma: o.map_sigma,
+            start_sigma: o.start_sigma,
+            detections: o.detections,
+            map_change: o.map_change,
+            seeds: o.seeds,
+            master_seed: o.master_seed,
+            match_weight: o.match_weight,
+            segment_every: o.segment_every,
+            horizon: o.horizon,
+        };
+        let mut ceiling = Counts::default();
+        for r in rows.iter().filter(|r| Some(r.estimator) == o.estimators.first().copied()) {
+            ceiling.add(&r.ceiling);
+        }
+        Report { setting, summaries, paired, ceiling, rows, pictures: Vec::new() }
+    }
+
+    /// The summary and the comparisons as a plain-text table.
+    pub fn table(&self) -> String {
+        let pct = |x: Option<f64>| x.map_or("—".into(), |v| format!("{:.1}", 100.0 * v));
+        let num = |x: Option<f64>| x.map_or("—".into(), |v| if v.is_finite() { format!("{v:.2}") } else { "∞".into() });
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{:<8} {:>5} {:>7} {:>7} {:>8} {:>7} {:>7} {:>16} {:>7} {:>7} {:>7} {:>6}",
+            "estim.",
+            "runs",
+            "prec%",
+            "recall%",
+            "cluster%",
+            "online%",
+            "clutter%",
+            "success% [95%]",
+            "succGT%",
+            "ATE m",
+            "ATE/kn",
+            "p90"
+        );
+        for m in &self.summaries {
+            let (lo, hi) = m.success.wilson(Z95);
+            let _ = writeln!(
+                s,
+                "{:<8} {:>5} {:>7} {:>7} {:>8} {:>7} {:>7} {:>5.1} [{:>4.1},{:>4.1}] {:>7.1} {:>7} {:>7} {:>6}",
+                m.estimator.name(),
+                m.runs,
+                pct(m.final_.precision()),
+                pct(m.final_.recall()),
+                pct(m.final_.cluster_precision()),
+                pct(m.online.precision()),
+                pct(m.final_.clutter_rate()),
+                100.0 * m.success.rate(),
+                100.0 * lo,
+                100.0 * hi,
+                100.0 * m.success_gt.rate(),
+                num(m.ate_median),
+                num(m.ate_ratio_median),
+                num(m.ate_ratio_p90),
+            );
+        }
+        let _ = writeln!(
+            s,
+            "sensor ceiling (nearest tube from the true pose): tube {}%, cluster {}% of {} reliable detections",
+            pct(self.ceiling.precision()),
+            pct(self.ceiling.cluster_precision()),
+            self.ceiling.reliable
+        );
+        for p in &self.paired {
+            let (lo, hi) = p.success.interval(Z95);
+            let _ = writeln!(
+                s,
+                "{} − {}: success {:+.1} points [{:+.1}, {:+.1}], McNemar p = {:.3} (n {}); final tube precision {:+.1} ± {:.1} points (1.96 SE over {} segments)",
+                p.a.name(),
+                p.b.name(),
+                100.0 * p.success.difference(),
+                100.0 * lo,
+                100.0 * hi,
+                p.success.mcnemar_p_value(),
+                p.success.n(),
+                100.0 * p.precision_difference,
+                100.0 * Z95 * p.precision_se,
+                p.segments
+            );
+        }
+        s
+    }
+
+    /// Mean wall time per run of each estimator, and the longest, seconds.
+    pub fn timing(&self) -> Vec<(RealEstimator, f64, f64, f64)> {
+        self.summaries
+            .iter()
+            .map(|m| {
+                let t: Vec<&RunRow> = self.rows.iter().filter(|r| r.estimator == m.estimator).collect();
+                let total: f64 = t.iter().map(|r| r.seconds).sum();
+                let frames: usize = t.iter().map(|r| r.frames).sum();
+                let max = t.iter().map(|r| r.seconds).fold(0.0, f64::max);
+                (m.estimator, total / t.len().max(1) as f64, max, 1e3 * total / frames.max(1) as f64)
+            })
+            .collect()
+    }
+}

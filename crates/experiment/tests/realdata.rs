@@ -1,0 +1,144 @@
+//! The recorded-data experiment end to end on the committed excerpt of
+//! MRCLAM dataset 6 (50 s of robots 1 and 2): paired draws, the scorer apart
+//! from the estimators, determinism across thread counts, and the
+//! known-association bound.
+#![allow(clippy::unwrap_used)]
+
+use naps_experiment::realdata::fly::{self, Models};
+use naps_experiment::realdata::setup::{self, Field, Truth};
+use naps_experiment::realdata::{self, DetectionSet, RealDataOptions, RealEstimator};
+use naps_experiment::tree_config::Prepared;
+use naps_mrclam::{DATASET6_PROFILE, Dataset, FrameOptions, SensorProfile, split};
+use naps_scenario::rng::MissionSeed;
+use std::path::Path;
+
+fn data() -> Dataset {
+    Dataset::from_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/mrclam/dataset6-excerpt")).unwrap()
+}
+
+fn profile() -> SensorProfile {
+    SensorProfile::from_toml(DATASET6_PROFILE, "embedded").unwrap()
+}
+
+/// Short segments, so the 50 s excerpt holds several.
+fn options() -> RealDataOptions {
+    RealDataOptions {
+        robots: Some(vec![2]),
+        seeds: 2,
+        horizon: 30.0,
+        segment_every: 10.0,
+        skip: 5.0,
+        estimators: vec![
+            RealEstimator::Known,
+            RealEstimator::DeadReckoning,
+            RealEstimator::Jcbb,
+            RealEstimator::Pos,
+            RealEstimator::Naps,
+        ],
+        ..RealDataOptions::default()
+    }
+}
+
+fn json(threads: usize) -> String {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let report = pool.install(|| realdata::run(&data(), &profile(), &options(), None).unwrap());
+    serde_json::to_string(&report).unwrap()
+}
+
+#[test]
+fn same_options_same_bytes_on_one_or_two_threads() {
+    let one = json(1);
+    assert_eq!(one, json(2));
+    // And the draws depend on the master seed.
+    let other = RealDataOptions { master_seed: 2, ..options() };
+    let report = realdata::run(&data(), &profile(), &other, None).unwrap();
+    assert_ne!(one, serde_json::to_string(&report).unwrap());
+}
+
+#[test]
+fn every_estimator_flies_the_same_runs_and_the_bounds_hold() {
+    let report = realdata::run(&data(), &profile(), &options(), None).unwrap();
+    let n = options().estimators.len();
+    assert!(report.rows.len() >= 2 * n, "at least one segment × 2 seeds: {}", report.rows.len());
+    assert_eq!(report.rows.len() % n, 0);
+    for run in report.rows.chunks(n) {
+        for r in run {
+            assert_eq!(
+                (r.run, r.robot, r.segment, r.seed, r.frames),
+                (run[0].run, run[0].robot, run[0].segment, run[0].seed, run[0].frames)
+            );
+        }
+        let by = |e: RealEstimator| run.iter().find(|r| r.estimator == e).unwrap();
+        // The known-association EKF pairs by barcode: every match is right.
+        let known = by(RealEstimator::Known).score.final_;
+        assert_eq!(known.correct, known.matched);
+        assert!(known.matched > 0);
+        // Dead reckoning matches nothing.
+        assert_eq!(by(RealEstimator::DeadReckoning).score.final_.matched, 0);
+        // Every tube detection with a reliable label is counted once per estimator.
+        assert_eq!(by(RealEstimator::Pos).score.final_.reliable, known.reliable);
+    }
+}
+
+#[test]
+fn the_estimators_never_see_the_labels() {
+    // Fly the tree with the true labels and with every label scrambled: with
+    // all detections given, the flight (poses, associations) is the same —
+    // only the scorer reads the labels.
+    let data = data();
+    let profile = profile();
+    let o = options();
+    let prep = Prepared::new(setup::config(&o.base, &profile, o.match_weight)).unwrap();
+    let field = Field::of(&data);
+    let (input, labels) = split(&data, 2, &FrameOptions::default()).unwrap();
+    let truth = setup::truths(&data, &field, &input, &labels, o.max_groundtruth_gap).unwrap();
+    let scrambled: Vec<Vec<Truth>> = truth
+        .iter()
+        .map(|f| f.iter().enumerate().map(|(j, _)| if j % 2 == 0 { Truth::Robot } else { Truth::Tube(0) }).collect())
+        .collect();
+    let segment = setup::segments(&data, &field, &input, &truth, &o).into_iter().next().unwrap();
+    let seed = MissionSeed::new(1, 0);
+    let draw = setup::draw(&field, &segment, &seed, &o, &setup::detected_tubes(&segment, &truth));
+    let models = Models {
+        prep: &prep,
+        naps_pd: None,
+        profile: &profile,
+        set: DetectionSet::All,
+        children: o.children,
+        unmatched: o.unmatched,
+    };
+    for e in [RealEstimator::Pos, RealEstimator::Naps, RealEstimator::Jcbb] {
+        let a = fly::fly(e, &models, &input, &truth, &segment, &draw, &seed).unwrap();
+        let b = fly::fly(e, &models, &input, &scrambled, &segment, &draw, &seed).unwrap();
+        assert_eq!(a.poses, b.poses, "{e:?}");
+        assert_eq!(a.final_, b.final_, "{e:?}");
+    }
+    // The landmarks-only oracle does read them (it is labelled an oracle).
+    let oracle = Models { set: DetectionSet::Landmarks, ..models };
+    let a = fly::fly(RealEstimator::Pos, &oracle, &input, &truth, &segment, &draw, &seed).unwrap();
+    let b = fly::fly(RealEstimator::Pos, &oracle, &input, &scrambled, &segment, &draw, &seed).unwrap();
+    assert!(a.final_ != b.final_ || a.poses != b.poses);
+}
+
+#[test]
+fn range_noise_fit_recovers_a_known_law() {
+    // Bins whose sd follows σ² = 0.05² + (0.04 r)² exactly give back (0.05, 0.04).
+    let mut p = profile();
+    for b in &mut p.noise {
+        let r = 0.5 * (b.range_lo + b.range_hi);
+        b.stats.range_sd = (0.05f64.powi(2) + (0.04 * r).powi(2)).sqrt();
+        b.stats.n = 500;
+    }
+    let (s0, c) = setup::range_noise(&p);
+    assert!((s0 - 0.05).abs() < 1e-9 && (c - 0.04).abs() < 1e-9, "{s0} {c}");
+}
+
+#[test]
+fn bad_options_name_the_field() {
+    let o = RealDataOptions { map_sigma: -1.0, ..options() };
+    let e = realdata::run(&data(), &profile(), &o, None).unwrap_err().to_string();
+    assert!(e.contains("map_sigma") && e.contains("-1"), "{e}");
+    let o = RealDataOptions { robots: Some(vec![9]), ..options() };
+    let e = realdata::run(&data(), &profile(), &o, None).unwrap_err().to_string();
+    assert!(e.contains('9'), "{e}");
+}
