@@ -32,6 +32,17 @@
 //! I(b) = (1/2π) · [ (√det Σ / v⊥)·(e^{−κ/2−t₀²} − e^{−κ/2−t_R²}) + (m/√v⊥)·√(π/2)·e^{−κ/2}·(erf t_R − erf(−t₀)) ]
 //! ```
 //!
+//! ### Annular sectors
+//!
+//! The same integrand serves a cell `[r₀, r₁] × [b₀, b₁]` of a detection
+//! table ([`crate::detection`]): the radial integral runs from `r₀` instead of
+//! 0, i.e. `t₀ = (m − r₀)/(s√2)` and `t_R = (r₁ − m)/(s√2)`, and the bearing
+//! integral over `[b₀, b₁]` instead of `[−α, α]`. The sector is the annular
+//! sector `[0, R] × [−α, α]`, evaluated through the very same arithmetic
+//! ([`Exact::estimate`] and [`Exact::annular_estimate`] of that cell give the
+//! same bits). For `r₀ > 0` the bearings where the major axis crosses the
+//! inner arc are peak candidates too (see below).
+//!
 //! ### A form without `Σ⁻¹`
 //!
 //! For a symmetric 2×2 matrix `(xᵀAx)(yᵀAy) − (xᵀAy)² = det A·(x × y)²`, and
@@ -128,6 +139,68 @@ pub const MAX_INTERVALS: usize = 20_000;
 /// The widest initial bearing piece, radians.
 const MAX_PIECE: f64 = 0.25;
 
+/// A cell of the plane in polar coordinates about the sensor: ranges
+/// `[r_min, r_max]` and bearings `[b_min, b_max]` (radians, within `[−π, π]`).
+/// A [`Sector`] is the cell `[0, R] × [−α, α]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnnularSector {
+    r_min: f64,
+    r_max: f64,
+    b_min: f64,
+    b_max: f64,
+}
+
+impl AnnularSector {
+    /// The cell `[r_min, r_max] × [b_min, b_max]`.
+    ///
+    /// # Errors
+    /// [`NiError::OutOfRange`] naming the bound unless `0 ≤ r_min < r_max < ∞`
+    /// and `−π ≤ b_min < b_max ≤ π`.
+    pub fn new(r_min: f64, r_max: f64, b_min: f64, b_max: f64) -> Result<Self, NiError> {
+        let fail = |what, value, rule| Err(NiError::OutOfRange { what, value, rule });
+        if !(r_min.is_finite() && r_min >= 0.0) {
+            return fail("annular sector r_min", r_min, "must be finite and ≥ 0");
+        }
+        if !(r_max.is_finite() && r_max > r_min) {
+            return fail("annular sector r_max", r_max, "must be finite and > r_min");
+        }
+        if !(-PI..=PI).contains(&b_min) {
+            return fail("annular sector b_min", b_min, "must be within [−π, π]");
+        }
+        if !(b_max > b_min && b_max <= PI) {
+            return fail("annular sector b_max", b_max, "must be > b_min and ≤ π");
+        }
+        Ok(Self { r_min, r_max, b_min, b_max })
+    }
+
+    /// The sector as the cell `[0, R] × [−α, α]`.
+    #[inline]
+    pub fn from_sector(sector: &Sector) -> Self {
+        let alpha = sector.half_angle();
+        Self { r_min: 0.0, r_max: sector.range(), b_min: -alpha, b_max: alpha }
+    }
+
+    /// `(r_min, r_max)`, metres.
+    #[inline]
+    pub fn ranges(&self) -> (f64, f64) {
+        (self.r_min, self.r_max)
+    }
+
+    /// `(b_min, b_max)`, radians.
+    #[inline]
+    pub fn bearings(&self) -> (f64, f64) {
+        (self.b_min, self.b_max)
+    }
+
+    /// Whether the sensor-frame point `p` lies in the closed cell (bearing by `atan2`).
+    #[inline]
+    pub fn contains_local(&self, p: &naps_geometry::Vec2) -> bool {
+        let r = p[0].hypot(p[1]);
+        let b = p[1].atan2(p[0]);
+        r >= self.r_min && r <= self.r_max && b >= self.b_min && b <= self.b_max
+    }
+}
+
 /// The reference quadrature of the footprint probability.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Exact {
@@ -180,12 +253,20 @@ impl Exact {
     /// or the covariance has an eigenvalue below `−10⁻⁹·(|σ_xx| + |σ_yy|)`
     /// (not positive semi-definite beyond rounding).
     pub fn estimate(&self, g: &Gaussian2, sector: &Sector) -> Result<ExactEstimate, NiError> {
+        self.annular_estimate(g, &AnnularSector::from_sector(sector))
+    }
+
+    /// The Gaussian mass of an annular sector with its error estimate (the
+    /// same quadrature; module docs, "Annular sectors").
+    ///
+    /// # Errors
+    /// [`NiError::InvalidGaussian`] as [`Exact::estimate`].
+    pub fn annular_estimate(&self, g: &Gaussian2, cell: &AnnularSector) -> Result<ExactEstimate, NiError> {
         let (sxx, sxy, syy, l1) = checked_entries(g)?;
         let tol = self.effective_tolerance();
         let (mx, my) = (g.mean[0], g.mean[1]);
         let radius = mx.hypot(my);
-        let range = sector.range();
-        let alpha = sector.half_angle();
+        let (inner, range) = (cell.r_min, cell.r_max);
 
         // The eigenframe: λ₁ without cancellation, λ₂ = det Σ/λ₁ (Kahan), φ the major axis.
         let phi = 0.5 * (2.0 * sxy).atan2(sxx - syy);
@@ -205,6 +286,7 @@ impl Exact {
             px: cp * mx + sp * my,
             py: -sp * mx + cp * my,
             sqrt_det: (r1 * r2).sqrt(),
+            inner,
             range,
         };
 
@@ -215,16 +297,19 @@ impl Exact {
         let mut peaks = vec![(b_mu, w_mu), (b_mu + PI, w_mu), (phi, w_phi), (phi + PI, w_phi)];
         // Where the major axis μ + s·e₁ crosses the arc |x| = R, a thin Gaussian's radial
         // cut-off erf((R − m)/s_r√2) steps over a bearing width of about √λ₂/R.
+        // The inner arc of an annular cell likewise (none for a sector: r₀ = 0).
         let (px, py) = (f.px, f.py);
-        if py.abs() <= range {
-            let half_chord = ((range - py.abs()) * (range + py.abs())).sqrt();
-            let w_arc = (r2.sqrt() / range).min(1.0);
-            for s_along in [-px - half_chord, -px + half_chord] {
-                let (x, y) = (mx + s_along * cp, my + s_along * sp);
-                peaks.push((y.atan2(x), w_arc));
+        for arc in [range, inner] {
+            if arc > 0.0 && py.abs() <= arc {
+                let half_chord = ((arc - py.abs()) * (arc + py.abs())).sqrt();
+                let w_arc = (r2.sqrt() / arc).min(1.0);
+                for s_along in [-px - half_chord, -px + half_chord] {
+                    let (x, y) = (mx + s_along * cp, my + s_along * sp);
+                    peaks.push((y.atan2(x), w_arc));
+                }
             }
         }
-        let mut cuts = breakpoints(alpha, &peaks);
+        let mut cuts = breakpoints(cell.b_min, cell.b_max, &peaks);
         cuts.dedup_by(|b, a| *b - *a <= 4.0 * f64::EPSILON * (1.0 + a.abs()));
 
         let (value, error, intervals, converged) = integrate_adaptive(|b| f.eval(b), &cuts, tol);
@@ -285,11 +370,14 @@ struct RadialIntegral {
     px: f64,
     py: f64,
     sqrt_det: f64,
+    /// The inner radius `r₀` (0 for a sector).
+    inner: f64,
+    /// The outer radius `r₁ = R`.
     range: f64,
 }
 
 impl RadialIntegral {
-    /// `I(b) = ∫_0^R N(r·u(b); μ, Σ) r dr`.
+    /// `I(b) = ∫_{r₀}^{R} N(r·u(b); μ, Σ) r dr`.
     #[inline]
     fn eval(&self, b: f64) -> f64 {
         let (s, c) = (b - self.phi).sin_cos();
@@ -299,7 +387,8 @@ impl RadialIntegral {
         let m = (self.l2 * c * self.px + self.l1 * s * self.py) / v_perp;
         // s_r = √(det Σ / v⊥) > 0 because det Σ = λ₁λ₂ > 0 after regularisation.
         let inv = 1.0 / (SQRT_2 * (self.sqrt_det * self.sqrt_det / v_perp).sqrt());
-        let t0 = m * inv;
+        // `m − 0.0` is `m` exactly: a sector's bits are those of the plain `m·inv`.
+        let t0 = (m - self.inner) * inv;
         let tr = (self.range - m) * inv;
         let term1 = self.sqrt_det / v_perp * ((-half_kappa - t0 * t0).exp() - (-half_kappa - tr * tr).exp());
         let term2 = m / v_perp.sqrt() * (0.5 * PI).sqrt() * (-half_kappa).exp() * erf_diff(-t0, tr);
@@ -314,7 +403,8 @@ impl RadialIntegral {
         let l2 = diff_of_products(sxx, syy, sxy, sxy) / l1;
         let phi = 0.5 * (2.0 * sxy).atan2(sxx - syy);
         let (sp, cp) = phi.sin_cos();
-        Self { phi, l1, l2, px: cp * mx + sp * my, py: -sp * mx + cp * my, sqrt_det: (l1 * l2).sqrt(), range }
+        let (px, py) = (cp * mx + sp * my, -sp * mx + cp * my);
+        Self { phi, l1, l2, px, py, sqrt_det: (l1 * l2).sqrt(), inner: 0.0, range }
     }
 }
 
@@ -414,22 +504,24 @@ pub(crate) fn eigenvalues(a: f64, b: f64, c: f64) -> (f64, f64) {
     (m + r, m - r)
 }
 
-/// The initial cuts of `[−α, α]`: its ends, uniform cuts no wider than
-/// [`MAX_PIECE`], and for each peak `(c, w)` (and its 2π images) the bearings
-/// `c` and `c ± w·2ʲ`, sorted.
-fn breakpoints(alpha: f64, peaks: &[(f64, f64)]) -> Vec<f64> {
+/// The initial cuts of `[b₀, b₁]` (`[−α, α]` for a sector): its ends,
+/// uniform cuts no wider than [`MAX_PIECE`], and for each peak `(c, w)` (and
+/// its 2π images) the bearings `c` and `c ± w·2ʲ`, sorted.
+fn breakpoints(b0: f64, b1: f64, peaks: &[(f64, f64)]) -> Vec<f64> {
     let mut cuts = Vec::with_capacity(256);
-    let n_uniform = ((2.0 * alpha / MAX_PIECE).ceil() as usize).max(1);
+    // For b₀ = −α, b₁ = α: `b₁ − b₀ = 2α` exactly, so the cuts are those of `−α + 2α·i/n`.
+    let width = b1 - b0;
+    let n_uniform = ((width / MAX_PIECE).ceil() as usize).max(1);
     for i in 0..=n_uniform {
-        cuts.push(-alpha + 2.0 * alpha * i as f64 / n_uniform as f64);
+        cuts.push(b0 + width * i as f64 / n_uniform as f64);
     }
-    let inside = |b: f64| b > -alpha && b < alpha;
+    let inside = |b: f64| b > b0 && b < b1;
     for &(centre, width) in peaks {
         let centre = naps_geometry::wrap_angle(centre);
         let width = if width.is_finite() && width > 0.0 { width } else { 1.0 };
         for image in [centre - 2.0 * PI, centre, centre + 2.0 * PI] {
             // Skip images whose whole geometric ladder stays outside [−α, α].
-            if image + 2.0 * PI < -alpha || image - 2.0 * PI > alpha {
+            if image + 2.0 * PI < b0 || image - 2.0 * PI > b1 {
                 continue;
             }
             if inside(image) {

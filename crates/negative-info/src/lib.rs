@@ -38,6 +38,27 @@
 //!   per-scan `P_f`; it scores the whole history, and the per-step NI is the
 //!   change of its sum.
 //!
+//! ## A detection probability instead of a visibility
+//!
+//! The thesis' sonar sees a feature in its sector with one probability `v̂`.
+//! A camera's detection probability depends on where the feature is: the
+//! MRCLAM camera sees a range interval `[0.94, 8.6]` m and an asymmetric
+//! bearing interval, and its `P_D` falls from 0.45 at 1.5 m to 0.07 at 7.5 m
+//! (`fixtures/mrclam/dataset6-profile.toml`). [`detection::DetectionTable`]
+//! holds such a calibrated `P_D(r, b)` — piecewise constant over range ×
+//! bearing cells, with per-robot blind bearings cut out exactly
+//! ([`detection::DetectionTable::with_mask`]) — and the miss term becomes
+//! `ln(1 − v̂·E_h[P_D])`, the expectation over the feature's relative
+//! Gaussian. [`expected::ExpectedDetection`] computes it the three ways the
+//! sector mass is computed (exact cell masses, the Monte Carlo point set, a
+//! whitened midpoint grid), and [`expected::DetectionFootprint`] hands it to
+//! the tree as a [`FootprintProbability`], so the tree's `ln_miss` needs no
+//! change. A one-cell table of the sector with value `v`
+//! ([`detection::DetectionTable::constant`]) gives exactly the thesis'
+//! `v·P_f`. Bursty misses — a camera that missed a feature in the last frame
+//! is likely to miss it again — are the two-state visibility
+//! [`visibility::TwoStateVisibility`] on top of it.
+//!
 //! ## Why one interface
 //!
 //! Exact and Monte Carlo answer the same question — the Gaussian mass of a
@@ -73,18 +94,30 @@
 //! | (3.16) not confirmed | `Σ_{k<n_d} C(ŝ,k) v^k (1−v)^{ŝ−k} = I_{1−v}(ŝ−n_d+1, n_d)` | [`grid::not_confirmed_probability`] |
 //! | (3.18) grid visibility | `v̂_f = (d_f + n₀·v_ap)/(ŝ_f + n₀)` (`n₀ = 0`: the literal `d_f/ŝ_f`) | [`grid::grid_visibility`] |
 //! | grid NI of a feature | `ln P(not confirmed)` if `d_f < n_d`, else 0 | [`grid::grid_feature_term`] |
+//! | camera NI of a feature | `ln(1 − v̂_f·E_h[P_D])`, `E_h[P_D] = ∫ P_D(r(x), b(x))·N(x; μ, Σ) dA` | [`expected::DetectionFootprint`] + [`ln_miss`] |
+//! | detection table | `P_D(r, b) = P_cell` on `[r_i, r_{i+1}) × [b_j, b_{j+1})`, 0 outside | [`detection::DetectionTable::p_detect`] |
+//! | the thesis as a special case | `P_D = v·1_{s_t}` ⇒ `E_h[P_D] = v·P_f` | [`detection::DetectionTable::constant`] |
+//! | annular cell mass | `∫_{b₀}^{b₁}∫_{r₀}^{r₁} N(r·u(b); μ, Σ) r dr db` (the sector: `r₀ = 0`, `b = ∓α`) | [`exact::Exact::annular_estimate`] |
+//! | exact `E[P_D]` | `Σ_cells P_cell·mass(cell)`, each cell to `tol/N` | [`expected::ExpectedDetection::Exact`] |
+//! | Monte Carlo `E[P_D]` | `(1/n)·Σ_i P_D(μ + L z_i)`, 0 if the gate misses the support | [`expected::ExpectedDetection::MonteCarlo`] |
+//! | grid `E[P_D]` | `Σ_ij w_i w_j P_D(μ + L z_ij)`, `w_i = Φ(x_i + h/2) − Φ(x_i − h/2)` on `[−k, k]` | [`expected::WhitenedGrid`] |
+//! | bursty (two-state) visibility | `v̂ = 1` after a detection, `P(d∣m₋)/P(d∣d₋)` after a miss, `P(d)/P(d∣d₋)` at the start | [`visibility::TwoStateVisibility`] |
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
+pub mod detection;
 pub mod exact;
+pub mod expected;
 pub mod grid;
 pub mod monte_carlo;
 pub mod swept;
 pub mod visibility;
 
-pub use exact::{Exact, ExactEstimate};
+pub use detection::DetectionTable;
+pub use exact::{AnnularSector, Exact, ExactEstimate};
+pub use expected::{DetectionFootprint, ExpectedDetection, WhitenedGrid};
 pub use grid::{ScanGrid, grid_feature_term, grid_visibility, ln_not_confirmed_probability, not_confirmed_probability};
 pub use monte_carlo::MonteCarlo;
-pub use visibility::{VisibilityFilter, ln_miss};
+pub use visibility::{TwoStateVisibility, VisibilityFilter, VisibilityModel, ln_miss};
 
 /// The README's example, compiled and run as a doctest.
 #[doc = include_str!("../README.md")]
@@ -154,6 +187,43 @@ pub enum NiError {
         mean: [f64; 2],
         /// Its covariance, row-major.
         cov: [f64; 4],
+    },
+    /// One entry of a list (an edge of a detection table, a bound of a mask
+    /// interval) that breaks a rule.
+    #[error("{what}[{index}] = {value}: {rule}")]
+    InvalidEntry {
+        /// Which list.
+        what: &'static str,
+        /// The entry's index in it.
+        index: usize,
+        /// The value given.
+        value: f64,
+        /// The rule it breaks.
+        rule: &'static str,
+    },
+    /// A list of the wrong length.
+    #[error("{what} has {len} entries, expected {expected}: {rule}")]
+    SizeMismatch {
+        /// Which list.
+        what: &'static str,
+        /// Its length.
+        len: usize,
+        /// The length required (the least one, for a minimum).
+        expected: usize,
+        /// The rule.
+        rule: &'static str,
+    },
+    /// A detection probability outside `[0, 1]`.
+    #[error(
+        "detection table value at range bin {range_bin}, bearing bin {bearing_bin} = {value}: must be within [0, 1]"
+    )]
+    InvalidDetectionValue {
+        /// The cell's row (range bin).
+        range_bin: usize,
+        /// The cell's column (bearing bin).
+        bearing_bin: usize,
+        /// The value given.
+        value: f64,
     },
     /// A geometric helper failed (e.g. a χ² quantile of an invalid probability).
     #[error(transparent)]

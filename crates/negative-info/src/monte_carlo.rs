@@ -152,6 +152,12 @@ impl MonteCarlo {
         Some(Vec2::new(*self.zx.get(i)?, *self.zy.get(i)?))
     }
 
+    /// The point set as coordinate slices `(z_x, z_y)` (for [`crate::expected`]).
+    #[inline]
+    pub(crate) fn points(&self) -> (&[f64], &[f64]) {
+        (&self.zx, &self.zy)
+    }
+
     /// Whether the gate ellipse of `g` meets the footprint (step 1 of the
     /// module docs). `false` for a Gaussian with non-finite entries.
     pub fn passes_gate(&self, g: &Gaussian2, sector: &Sector) -> bool {
