@@ -39,6 +39,12 @@ pub struct DetectionTable {
     values: Vec<f64>,
     max_value: f64,
     support: Option<Support>,
+    /// The range edges squared (for look-ups by `x² + y²`).
+    range_sq: Vec<f64>,
+    /// `(cos b_j, sin b_j)` of the bearing edges (for look-ups by cross products).
+    bearing_dirs: Vec<(f64, f64)>,
+    /// Whether the bearing edges span at most π (then cross products order them).
+    narrow: bool,
 }
 
 /// The bounds `(r_min, r_max, b_min, b_max)` of the nonzero cells of a table.
@@ -73,7 +79,11 @@ impl DetectionTable {
             return Err(NiError::InvalidDetectionValue { range_bin: k / nb, bearing_bin: k % nb, value: values[k] });
         }
         let max_value = values.iter().copied().fold(0.0, f64::max);
-        let mut table = Self { range_edges, bearing_edges, values, max_value, support: None };
+        let range_sq = range_edges.iter().map(|r| r * r).collect();
+        let bearing_dirs = bearing_edges.iter().map(|b| (b.cos(), b.sin())).collect();
+        let narrow = bearing_edges[nb] - bearing_edges[0] <= PI;
+        let mut table =
+            Self { range_edges, bearing_edges, values, max_value, support: None, range_sq, bearing_dirs, narrow };
         table.support = table.compute_support();
         Ok(table)
     }
@@ -166,6 +176,29 @@ impl DetectionTable {
         }
     }
 
+    /// `P_D` at the sensor-frame point `(x, y)`, for the Monte Carlo and grid
+    /// loops: the range bin by `x² + y²` against the squared edges, and, when
+    /// the bearing edges span at most π, the bearing bin by the signs of the
+    /// cross products `u(b_j) × p` (no square root, no `atan2`); otherwise as
+    /// [`DetectionTable::p_detect`]. It differs from that only for points
+    /// within rounding of an edge.
+    #[inline]
+    pub(crate) fn p_detect_xy(&self, x: f64, y: f64) -> f64 {
+        if !self.narrow {
+            return self.p_detect_wrapped((x * x + y * y).sqrt(), y.atan2(x));
+        }
+        let Some(i) = bin(&self.range_sq, x * x + y * y) else { return 0.0 };
+        // At or above edge j ⇔ u(b_j) × p ≥ 0: valid for bearings within a span ≤ π,
+        // which is where the two outer half-planes intersect.
+        let cross = |&(c, s): &(f64, f64)| c * y - s * x;
+        let nb = self.bearing_dirs.len() - 1;
+        if cross(&self.bearing_dirs[0]) < 0.0 || cross(&self.bearing_dirs[nb]) > 0.0 {
+            return 0.0;
+        }
+        let above = count_while(&self.bearing_dirs, |d| cross(d) >= 0.0);
+        self.values[i * nb + above.clamp(1, nb) - 1]
+    }
+
     /// `(r_min, r_max, b_min, b_max)` of the union of the cells with
     /// `P_D > 0`; `None` when every cell is 0.
     #[inline]
@@ -242,7 +275,16 @@ fn bin(edges: &[f64], x: f64) -> Option<usize> {
     if !(x >= edges[0] && x <= edges[last]) {
         return None;
     }
-    Some(edges.partition_point(|e| *e <= x).clamp(1, last) - 1)
+    Some(count_while(edges, |e| *e <= x).clamp(1, last) - 1)
+}
+
+/// The length of the prefix of `items` on which the monotone `pred` (true,
+/// then false) holds: a branch-free count for short lists (a calibration
+/// table's few dozen edges, where it beats a binary search's mispredicted
+/// branches), a binary search beyond.
+#[inline]
+fn count_while<T>(items: &[T], pred: impl Fn(&T) -> bool) -> usize {
+    if items.len() <= 32 { items.iter().map(|t| usize::from(pred(t))).sum() } else { items.partition_point(pred) }
 }
 
 /// At least two finite, strictly increasing edges within `[lo, hi]`.
@@ -268,6 +310,34 @@ fn check_edges(what: &'static str, edges: &[f64], lo: f64, hi: f64, bounds: &'st
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config {
+            cases: 512,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x7AB1),
+            failure_persistence: None,
+            ..proptest::test_runner::Config::default()
+        })]
+
+        /// The look-up by `(x, y)` (squared ranges, cross products) is the
+        /// polar look-up, away from rounding distance of an edge; for a
+        /// narrow table (span ≤ π) and a wide one (the `atan2` fallback).
+        #[test]
+        fn cartesian_lookup_is_the_polar_lookup(r in 0.0..10.0f64, b in -PI..PI) {
+            let narrow = DetectionTable::new(
+                vec![0.5, 1.5, 3.0, 8.0], vec![-0.6, -0.2, 0.1, 0.55], (1..=9).map(|k| f64::from(k) / 10.0).collect(),
+            ).unwrap();
+            let wide = DetectionTable::new(vec![0.0, 2.0, 9.0], vec![-3.0, -1.0, 0.5, 3.1], (1..=6).map(|k| f64::from(k) / 10.0).collect()).unwrap();
+            for t in [&narrow, &wide] {
+                let near = |edges: &[f64], x: f64| edges.iter().any(|e| (e - x).abs() < 1e-9);
+                if near(t.range_edges(), r) || near(t.bearing_edges(), b) {
+                    continue;
+                }
+                let (x, y) = (r * b.cos(), r * b.sin());
+                proptest::prop_assert_eq!(t.p_detect_xy(x, y), t.p_detect(r, b), "r {} b {}", r, b);
+            }
+        }
+    }
 
     #[test]
     fn bins_are_half_open_with_the_last_closed() {

@@ -90,36 +90,39 @@ pub enum ExpectedDetection {
     Grid(WhitenedGrid),
 }
 
-/// The region in which `P_D` counts: `[0, r_max] × [b_min, b_max]` — the
-/// whole plane, or the sector the tree passes.
+/// The region in which `P_D` counts: the whole plane, or the sector the
+/// tree passes (`[0, R] × [−α, α]`).
 #[derive(Debug, Clone, Copy)]
-struct Window {
-    r_max: f64,
-    b_min: f64,
-    b_max: f64,
+enum Window {
+    Plane,
+    Sector(Sector),
 }
 
 impl Window {
-    const PLANE: Window = Window { r_max: f64::INFINITY, b_min: -PI, b_max: PI };
-
-    fn of(sector: &Sector) -> Self {
-        let alpha = sector.half_angle();
-        Window { r_max: sector.range(), b_min: -alpha, b_max: alpha }
+    /// `(r_max, b_min, b_max)`.
+    fn bounds(&self) -> (f64, f64, f64) {
+        match self {
+            Window::Plane => (f64::INFINITY, -PI, PI),
+            Window::Sector(s) => (s.range(), -s.half_angle(), s.half_angle()),
+        }
     }
 
     /// `P_D · 1_window` at the sensor-frame point `(x, y)`.
     #[inline]
     fn p_detect(&self, table: &DetectionTable, x: f64, y: f64) -> f64 {
-        let r = (x * x + y * y).sqrt();
-        let b = y.atan2(x);
-        if r <= self.r_max && b >= self.b_min && b <= self.b_max { table.p_detect_wrapped(r, b) } else { 0.0 }
+        match self {
+            Window::Plane => table.p_detect_xy(x, y),
+            Window::Sector(s) if s.contains_local(&Vec2::new(x, y)) => table.p_detect_xy(x, y),
+            Window::Sector(_) => 0.0,
+        }
     }
 
     /// The support of the table within the window, as `(r₀, r₁, b₀, b₁)`;
     /// `None` when empty.
     fn clip_support(&self, table: &DetectionTable) -> Option<(f64, f64, f64, f64)> {
         let (r0, r1, b0, b1) = table.support()?;
-        let (r1, b0, b1) = (r1.min(self.r_max), b0.max(self.b_min), b1.min(self.b_max));
+        let (r_max, b_min, b_max) = self.bounds();
+        let (r1, b0, b1) = (r1.min(r_max), b0.max(b_min), b1.min(b_max));
         (r0 < r1 && b0 < b1).then_some((r0, r1, b0, b1))
     }
 }
@@ -128,7 +131,7 @@ impl ExpectedDetection {
     /// `E_h[P_D]` for `g` in the sensor frame, in `[0, max P_D]` (0 for a
     /// Gaussian with non-finite entries or that is not a valid density).
     pub fn expected(&self, table: &DetectionTable, g: &Gaussian2) -> f64 {
-        self.evaluate(table, g, &Window::PLANE)
+        self.evaluate(table, g, &Window::Plane)
     }
 
     /// `E_h[P_D · 1_sector]`: [`ExpectedDetection::expected`] with `P_D`
@@ -148,7 +151,7 @@ impl ExpectedDetection {
         if !gated {
             return 0.0;
         }
-        self.evaluate(table, g, &Window::of(sector))
+        self.evaluate(table, g, &Window::Sector(*sector))
     }
 
     /// The χ² level beyond which [`ExpectedDetection::expected_in`] is 0:
@@ -168,7 +171,7 @@ impl ExpectedDetection {
     /// # Errors
     /// [`NiError::InvalidGaussian`] as [`Exact::estimate`].
     pub fn exact_estimate(exact: &Exact, table: &DetectionTable, g: &Gaussian2) -> Result<ExactEstimate, NiError> {
-        exact_cells(exact, table, g, &Window::PLANE)
+        exact_cells(exact, table, g, &Window::Plane)
     }
 
     fn evaluate(&self, table: &DetectionTable, g: &Gaussian2, window: &Window) -> f64 {
@@ -192,12 +195,13 @@ fn exact_cells(
     window: &Window,
 ) -> Result<ExactEstimate, NiError> {
     let (sxx, sxy, syy, _) = checked_entries(g)?;
+    let (r_max, b_min, b_max) = window.bounds();
     let cells: Vec<(AnnularSector, f64)> = table
         .nonzero_cells()
         .filter_map(|(i, j, v)| {
             let cell = table.cell(i, j)?;
             let ((r0, r1), (b0, b1)) = (cell.ranges(), cell.bearings());
-            let (r1, b0, b1) = (r1.min(window.r_max), b0.max(window.b_min), b1.min(window.b_max));
+            let (r1, b0, b1) = (r1.min(r_max), b0.max(b_min), b1.min(b_max));
             Some((AnnularSector::new(r0, r1, b0, b1).ok()?, v))
         })
         .collect();
