@@ -13,6 +13,23 @@
 //! +x). With `P_D = v` on the sector and 0 elsewhere ([`DetectionTable::constant`])
 //! it is `v·P_f`, and with `v̂ = 1` the thesis' term with `v̂ = v`.
 //!
+//! ```
+//! use naps_geometry::{Gaussian2, Mat2, Vec2};
+//! use naps_negative_info::{DetectionFootprint, DetectionTable, ExpectedDetection, FootprintProbability, MonteCarlo, ln_miss};
+//!
+//! // P_D over 2 range × 2 bearing bins (rows: ranges), robot 1's blind bearings cut out.
+//! let table = DetectionTable::new(vec![0.9, 4.0, 8.6], vec![-0.59, 0.0, 0.57], vec![0.45, 0.40, 0.20, 0.15])?
+//!     .with_mask(&[(-0.591, -0.3)])?;
+//! let sector = table.bounding_sector().expect("a table with a nonzero cell"); // the tree's sector
+//! let method = ExpectedDetection::MonteCarlo(MonteCarlo::new(128, 20110509, 0.95)?);
+//! let camera = DetectionFootprint::new(table, method); // what the tree's NI method holds
+//! let feature = Gaussian2::new(Vec2::new(3.0, 0.2), Mat2::identity() * 0.04)?; // sensor frame
+//! let p = camera.probability(&feature, &sector);
+//! assert!(p > 0.3 && p <= 0.45);
+//! assert!(ln_miss(1.0, p, 1e-9) < -0.3); // not seen: evidence against
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! ## Three ways ([`ExpectedDetection`])
 //!
 //! * **exact** — `Σ_cells P_D(cell)·mass(cell)`, each cell an annular sector
@@ -45,6 +62,22 @@
 //!
 //! Every result lies in `[0, max P_D]` and is never NaN; a Gaussian with
 //! non-finite entries gives 0 (the crate's error policy).
+//!
+//! The point loops look `P_D` up without a square root or `atan2`: the range
+//! bin by `x² + y²` against the squared edges, the bearing bin by the signs of
+//! the cross products `u(b_j) × p` (tables whose bearings span at most π),
+//! each a branch-free count over the edges.
+//!
+//! ## Cost
+//!
+//! `cargo bench -p naps-negative-info --bench detection` (criterion-free;
+//! median of 31 batches, thread CPU time, release, on a shared 2-core AMD
+//! EPYC machine): a table of the MRCLAM profile's shape (18 × 16 cells),
+//! a feature in view at 3 m with σ ≈ 0.2–0.3 m — exact (tol 10⁻⁶) ≈ 0.57 ms
+//! (some 50–80 cells near the feature are integrated, each to `tol/N`),
+//! Monte Carlo 128 points ≈ 2.7 µs and 1024 ≈ 21 µs (≈ 20 ns a point, against
+//! ≈ 1 ns for the sector's vectorised count), grid 16 × 16 ≈ 5.3 µs and
+//! 32 × 32 ≈ 21 µs; a feature behind the camera 0.1–0.5 µs (the gates).
 //!
 //! ## The adapter ([`DetectionFootprint`])
 //!

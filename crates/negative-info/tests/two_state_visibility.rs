@@ -33,7 +33,7 @@ fn the_iir_variant_is_the_filter() {
         b = f.update(b, detected);
         assert_eq!(a, b);
     }
-    assert!((a - b).abs() == 0.0 && a != 0.9, "the filter moved: {a}");
+    assert_ne!(a, 0.9, "the filter moved");
 }
 
 /// The profile's burst statistics (`fixtures/mrclam/dataset6-profile.toml`):
