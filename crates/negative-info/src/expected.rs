@@ -262,6 +262,8 @@ fn exact_cells(
         out.converged &= e.converged;
     }
     out.value = if out.value.is_nan() { 0.0 } else { out.value.clamp(0.0, table.max_value()) };
+    // Per-cell tolerances clamped at MIN_TOLERANCE can add up beyond the call's.
+    out.converged &= out.error <= exact.effective_tolerance();
     Ok(out)
 }
 
