@@ -211,8 +211,8 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
         ..RealDataOptions::default()
     };
     let t = std::time::Instant::now();
-    let report = realdata::run(&data, &profile, &options, Some(&naps_experiment::realdata::pd::model))
-        .map_err(|e| match e {
+    let report =
+        realdata::run(&data, &profile, &options, Some(&naps_experiment::realdata::pd::model)).map_err(|e| match e {
             realdata::RealDataError::Mrclam(e) => failure(e),
             realdata::RealDataError::Experiment(e) => Failure::runtime(e),
             e => Failure::config(e),

@@ -69,6 +69,7 @@ impl Prepared {
                     naps_scenario::NiState::Posterior => NiState::Posterior,
                     naps_scenario::NiState::Prior => NiState::Prior,
                 },
+                two_state: None,
             },
             max_assignments: config.estimator.max_assignments,
             children: naps_hypotheses::Children::All,

@@ -224,6 +224,9 @@ pub struct NiSettings {
     pub min_miss_probability: f64,
     /// Which estimate the term is evaluated on.
     pub evaluate_on: NiState,
+    /// `v̂` by the two-state (bursty-miss) model instead of the IIR filter of
+    /// gain `iir_gain` (`None`: the thesis' filter; `v_ap` is then not used).
+    pub two_state: Option<naps_negative_info::TwoStateVisibility>,
 }
 
 /// Everything the tree needs to branch, score and prune.

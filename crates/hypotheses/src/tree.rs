@@ -16,7 +16,7 @@ use naps_ekf::{JointInnovation, Pairing, PredictedMeasurement, SlamState};
 use naps_geometry::gaussian::{bhattacharyya_with_log_dets, log_det_spd};
 use naps_geometry::{Footprint, Gaussian2, GeometryError, Mat3, Pose2, RangeBearing, chi2_quantile, pose_difference};
 use naps_negative_info::grid::ScanGrid;
-use naps_negative_info::visibility::VisibilityFilter;
+use naps_negative_info::visibility::{TwoStateVisibility, VisibilityFilter, VisibilityModel};
 use ni::NiChild;
 use std::sync::Arc;
 
@@ -122,7 +122,7 @@ pub struct HypothesisTree {
     ic_gate: f64,
     jc_gates: Vec<f64>,
     ni_gate: f64,
-    filter: VisibilityFilter,
+    filter: VisibilityModel,
     diagnostics: Diagnostics,
 }
 
@@ -144,9 +144,15 @@ impl HypothesisTree {
         }
         let ic_gate = chi2_quantile(2, config.gate_probability)?;
         let ni_gate = chi2_quantile(2, config.negative_info.ellipse_probability)?;
-        let filter = VisibilityFilter::new(config.negative_info.iir_gain)?;
+        let filter = match config.negative_info.two_state {
+            None => VisibilityModel::Iir(VisibilityFilter::new(config.negative_info.iir_gain)?),
+            Some(t) => {
+                let t = TwoStateVisibility::new(t.after_detection, t.after_miss, t.start)?;
+                VisibilityModel::TwoState(t)
+            }
+        };
         let mut state = SlamState::new(robot, robot_cov)?;
-        let v_ap = config.negative_info.prior_visibility;
+        let v_ap = filter.start(config.negative_info.prior_visibility);
         let mut features = Vec::with_capacity(prior_map.len());
         for (k, g) in prior_map.iter().enumerate() {
             state.add_prior_feature(g)?;
@@ -375,7 +381,35 @@ impl HypothesisTree {
                             .collect()
                     })
                     .collect();
-                assignments = kbest::best(&features, &scores, k);
+                // Only jointly compatible assignments count towards the k
+                // (the all-star one always is), so the k kept are children.
+                if m > 0 {
+                    self.jc_gate(m)?;
+                }
+                let gates = &self.jc_gates;
+                let mut rejected = 0u64;
+                let compatible = |a: &[Option<usize>]| {
+                    let mut pairings = Vec::new();
+                    let mut predicted = Vec::new();
+                    for (j, f) in a.iter().enumerate() {
+                        let Some(f) = *f else { continue };
+                        pairings.push(Pairing { feature: f, z: scan.measurements[j] });
+                        if let Some((_, pm)) = candidates[j].iter().find(|(cf, _)| *cf == f) {
+                            predicted.push(*pm);
+                        }
+                    }
+                    if pairings.is_empty() {
+                        return true;
+                    }
+                    let ok = parent
+                        .state
+                        .joint_innovation_from(predicted, &pairings)
+                        .is_ok_and(|ji| ji.mahalanobis_sq() <= gates[pairings.len() - 1]);
+                    rejected += u64::from(!ok);
+                    ok
+                };
+                assignments = kbest::best(&features, &scores, k, compatible);
+                diag.joint_rejections += rejected;
             }
         }
         let bounds = self.parent_bounds(parent);
@@ -576,7 +610,7 @@ impl HypothesisTree {
                     let idx = h.state.augment_mounted(z, &cfg.noise_at(z.range), &scan.mount(j))?;
                     h.features.push(FeatureInfo {
                         origin: FeatureOrigin::Created { step, measurement: j },
-                        visibility: ni.prior_visibility,
+                        visibility: self.filter.start(ni.prior_visibility),
                         detections: 1,
                         grid_term: 0.0,
                     });

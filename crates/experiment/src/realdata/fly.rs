@@ -74,6 +74,12 @@ fn spread(n: usize, kept: &[usize], assoc: Option<&[Association]>, n_map: usize)
     out
 }
 
+/// How long the commands folded into `frame` were held, seconds: the time
+/// the odometry noise accrues over.
+fn held(frame: &naps_mrclam::Frame) -> f64 {
+    frame.odometry.iter().map(|s| s.dt).sum()
+}
+
 /// Flies `estimator` over `segment` from `draw`.
 pub fn fly(
     estimator: RealEstimator,
@@ -125,7 +131,6 @@ fn fly_navigator(
     let first = segment.start_frame + 1;
     let mut out = Flown { poses: Vec::new(), online: Vec::new(), final_: Vec::new(), extinct: false, hypotheses: 0 };
     let mut steps: Vec<(u32, Vec<usize>)> = Vec::with_capacity(frames.len());
-    let mut prev_time = input.frames[segment.start_frame].time;
     for (i, frame) in frames.iter().enumerate() {
         let keep = kept(&truth[first + i], models.set);
         let step = i as u32 + 1;
@@ -139,8 +144,7 @@ fn fly_navigator(
             .iter()
             .map(|&j| RangeBearing { range: frame.detections[j].range, bearing: frame.detections[j].bearing })
             .collect();
-        let q = odometry_cov(models.profile, frame.time - prev_time);
-        prev_time = frame.time;
+        let q = odometry_cov(models.profile, held(frame));
         match nav.step(step, &frame.increment, &q, &Scan::new(zs)) {
             Ok(_) => {}
             Err(StepFailure::Extinct) => out.extinct = true,
@@ -185,10 +189,8 @@ fn fly_known(
     let frames = segment.frames(input);
     let first = segment.start_frame + 1;
     let mut out = Flown { poses: Vec::new(), online: Vec::new(), final_: Vec::new(), extinct: false, hypotheses: 1 };
-    let mut prev_time = input.frames[segment.start_frame].time;
     for (i, frame) in frames.iter().enumerate() {
-        let q = odometry_cov(models.profile, frame.time - prev_time);
-        prev_time = frame.time;
+        let q = odometry_cov(models.profile, held(frame));
         state.predict(&frame.increment, &q).map_err(ekf)?;
         let mut assigned = vec![Assigned::New; frame.detections.len()];
         let mut pairings = Vec::new();

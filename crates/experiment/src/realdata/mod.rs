@@ -285,7 +285,7 @@ impl RealDataOptions {
 /// Builds the `naps_pd` tree configuration of one robot (the detection
 /// model), given the thesis tree's configuration. Kept behind a function so
 /// the experiment does not depend on how the model is built.
-pub type PdModel = dyn Fn(&TreeConfig, &SensorProfile, u32) -> Result<TreeConfig, RealDataError> + Sync;
+pub type PdModel = dyn Fn(&Prepared, &SensorProfile, u32) -> Result<TreeConfig, RealDataError> + Sync;
 
 /// Runs the experiment: every robot's segments × seeds × estimators.
 ///
@@ -321,7 +321,7 @@ pub fn run(
         let truth = setup::truths(dataset, &field, &input, &labels, options.max_groundtruth_gap)?;
         let segments = setup::segments(dataset, &field, &input, &truth, options);
         let naps_pd = match (options.estimators.contains(&RealEstimator::NapsPd), pd_model) {
-            (true, Some(m)) => Some(m(&prep.tree_config(naps_hypotheses::Scorer::Naps), profile, robot)?),
+            (true, Some(m)) => Some(m(&prep, profile, robot)?),
             (true, None) => return Err(RealDataError::NoModel { estimator: "naps_pd" }),
             (false, _) => None,
         };
@@ -409,6 +409,8 @@ pub fn run(
                             options.max_groundtruth_gap,
                         ),
                         hypotheses: f.hypotheses,
+                        online: f.online.clone(),
+                        times: segment.frames(&input).iter().map(|fr| fr.time - segment.start_time(&input)).collect(),
                         ceiling,
                         seconds: *secs,
                     })
@@ -420,6 +422,13 @@ pub fn run(
             rows.extend(r);
             pictures.extend(p);
         }
+    }
+    if rows.is_empty() {
+        return Err(RealDataError::Invalid {
+            what: "segments",
+            value: "0".into(),
+            rule: "no segment was kept: each needs ground truth at its start and reliable detections of two clusters (shorten --skip or --horizon)",
+        });
     }
     let mut report = Report::new(rows, options);
     report.pictures = pictures;

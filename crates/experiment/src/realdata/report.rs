@@ -30,6 +30,12 @@ pub struct RunRow {
     pub score: RunScore,
     /// Hypotheses alive at the end.
     pub hypotheses: usize,
+    /// Per frame flown, a digest of the online ML associations (for the paired divergence time).
+    #[serde(skip)]
+    pub online: Vec<Vec<super::fly::Assigned>>,
+    /// Frame times flown, seconds since the segment's start (not serialised).
+    #[serde(skip)]
+    pub times: Vec<f64>,
     /// The sensor's ceiling on this run's segment ([`super::score::ceiling`]).
     pub ceiling: Counts,
     /// Wall time of the flight, seconds (not serialised).
@@ -75,8 +81,16 @@ pub struct Paired {
     pub precision_difference: f64,
     /// Its standard error over segments.
     pub precision_se: f64,
+    /// The same for cluster precision.
+    pub cluster_difference: f64,
+    /// Its standard error over segments.
+    pub cluster_se: f64,
     /// Segments with a precision for both.
     pub segments: u64,
+    /// Median over runs of the time from the start to the first frame at
+    /// which the two estimators' online ML associations differ, seconds
+    /// (runs where they never differ count as the whole segment).
+    pub divergence_median: Option<f64>,
 }
 
 /// Everything the experiment measured.
@@ -185,17 +199,27 @@ impl Report {
                 continue;
             }
             let mut success = PairedComparison::default();
-            let mut per_segment: BTreeMap<(u32, usize), MeanVar> = BTreeMap::new();
+            let mut per_segment: BTreeMap<(u32, usize), (MeanVar, MeanVar)> = BTreeMap::new();
+            let mut divergence = Vec::new();
             for r in rows.iter().filter(|r| r.estimator == a) {
                 let Some(rb) = by_run.get(&(r.run, b)) else { continue };
                 success.record(r.score.success, rb.score.success);
-                if let (Some(pa), Some(pb)) = (r.score.final_.precision(), rb.score.final_.precision()) {
-                    per_segment.entry((r.robot, r.segment)).or_default().push(pa - pb);
+                let (fa, fb) = (&r.score.final_, &rb.score.final_);
+                if let (Some(pa), Some(pb), Some(ca), Some(cb)) =
+                    (fa.precision(), fb.precision(), fa.cluster_precision(), fb.cluster_precision())
+                {
+                    let e = per_segment.entry((r.robot, r.segment)).or_default();
+                    e.0.push(pa - pb);
+                    e.1.push(ca - cb);
                 }
+                let first = r.online.iter().zip(&rb.online).position(|(x, y)| x != y);
+                let end = r.times.last().copied().unwrap_or(0.0);
+                divergence.push(first.and_then(|i| r.times.get(i).copied()).unwrap_or(end));
             }
-            let mut over = MeanVar::default();
-            for m in per_segment.values() {
+            let (mut over, mut over_c) = (MeanVar::default(), MeanVar::default());
+            for (m, c) in per_segment.values() {
                 over.push(m.mean());
+                over_c.push(c.mean());
             }
             paired.push(Paired {
                 a,
@@ -203,7 +227,10 @@ impl Report {
                 success,
                 precision_difference: over.mean(),
                 precision_se: over.standard_error(),
+                cluster_difference: over_c.mean(),
+                cluster_se: over_c.standard_error(),
                 segments: per_segment.len() as u64,
+                divergence_median: quantile(&mut divergence, 0.5),
             });
         }
         let setting = Setting {
@@ -277,7 +304,7 @@ impl Report {
             let (lo, hi) = p.success.interval(Z95);
             let _ = writeln!(
                 s,
-                "{} − {}: success {:+.1} points [{:+.1}, {:+.1}], McNemar p = {:.3} (n {}); final tube precision {:+.1} ± {:.1} points (1.96 SE over {} segments)",
+                "{} − {}: success {:+.1} points [{:+.1}, {:+.1}], McNemar p = {:.3} (n {}); final tube precision {:+.1} ± {:.1}, cluster {:+.1} ± {:.1} points (1.96 SE over {} segments); ML associations first differ after {} s (median)",
                 p.a.name(),
                 p.b.name(),
                 100.0 * p.success.difference(),
@@ -287,7 +314,10 @@ impl Report {
                 p.success.n(),
                 100.0 * p.precision_difference,
                 100.0 * Z95 * p.precision_se,
-                p.segments
+                100.0 * p.cluster_difference,
+                100.0 * Z95 * p.cluster_se,
+                p.segments,
+                num(p.divergence_median)
             );
         }
         s

@@ -144,8 +144,9 @@ pub fn truths(
 
 /// The segments of one robot: starts every `options.segment_every` seconds
 /// from `options.skip` after the first frame, each `options.horizon` long (or
-/// to the last frame), kept when the start has ground truth and reliable
-/// detections of at least two clusters fall inside it.
+/// to the last frame, if at least half of it — or of the whole log after the
+/// skip, for a horizon longer than that — remains), kept when the start has
+/// ground truth and reliable detections of at least two clusters fall inside it.
 pub fn segments(
     dataset: &Dataset,
     field: &Field,
@@ -157,7 +158,9 @@ pub fn segments(
     let (Some(first), Some(last)) = (input.frames.first(), input.frames.last()) else { return Vec::new() };
     let mut out = Vec::new();
     let mut t = first.time + options.skip;
-    while t + 0.5 * options.horizon <= last.time {
+    // A segment must hold at least half its horizon, or half the log after the skip when the horizon is longer.
+    let least = 0.5 * options.horizon.min(last.time - t);
+    while least > 0.0 && t + least <= last.time {
         let start = input.frames.partition_point(|f| f.time < t);
         let end_time = t + options.horizon;
         let end = input.frames.partition_point(|f| f.time <= end_time).saturating_sub(1);

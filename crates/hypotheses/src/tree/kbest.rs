@@ -15,6 +15,11 @@
 //! prune when bound < the k-th best complete score found so far
 //! ```
 //!
+//! A complete assignment counts only if `accept` says so — the tree passes
+//! its joint-compatibility gate, so the `k` kept are `k` children (the
+//! all-star assignment always passes), not `k` candidates the gate may
+//! reject wholesale.
+//!
 //! The additive score ignores the correlation between pairings and the
 //! negative information; the children kept are then scored exactly, as
 //! every child is. So this is an approximation of `Children::All` (the
@@ -27,7 +32,12 @@
 /// measurement, its gated features in order) with distinct features, in the
 /// order the full enumeration (features in candidate order, then the star)
 /// would produce them.
-pub(crate) fn best(candidates: &[Vec<usize>], score: &[Vec<f64>], k: usize) -> Vec<Box<[Option<usize>]>> {
+pub(crate) fn best(
+    candidates: &[Vec<usize>],
+    score: &[Vec<f64>],
+    k: usize,
+    mut accept: impl FnMut(&[Option<usize>]) -> bool,
+) -> Vec<Box<[Option<usize>]>> {
     let m = candidates.len();
     // Optimistic completion from measurement j on.
     let mut rest = vec![0.0; m + 1];
@@ -37,7 +47,7 @@ pub(crate) fn best(candidates: &[Vec<usize>], score: &[Vec<f64>], k: usize) -> V
     }
     let mut search = Search { candidates, score, rest, k: k.max(1), kept: Vec::new(), order: 0 };
     let mut current = vec![None; m];
-    search.visit(0, 0.0, &mut current);
+    search.visit(0, 0.0, &mut current, &mut accept);
     let mut kept = search.kept;
     kept.sort_by_key(|(_, order, _)| *order);
     kept.into_iter().map(|(_, _, a)| a).collect()
@@ -62,7 +72,13 @@ impl Search<'_> {
         (self.kept.len() >= self.k).then(|| self.kept.iter().map(|e| e.0).fold(f64::INFINITY, f64::min))
     }
 
-    fn visit(&mut self, j: usize, sum: f64, current: &mut Vec<Option<usize>>) {
+    fn visit(
+        &mut self,
+        j: usize,
+        sum: f64,
+        current: &mut Vec<Option<usize>>,
+        accept: &mut dyn FnMut(&[Option<usize>]) -> bool,
+    ) {
         if let Some(t) = self.threshold()
             && sum + self.rest[j] < t
         {
@@ -74,7 +90,10 @@ impl Search<'_> {
         if j == self.candidates.len() {
             let order = self.order;
             self.order += 1;
-            self.offer(sum, order, current);
+            // Only an assignment that could enter is tested (the test may be costly).
+            if self.could_enter(sum) && accept(current) {
+                self.offer(sum, order, current);
+            }
             return;
         }
         for (c, &f) in self.candidates[j].iter().enumerate() {
@@ -83,10 +102,15 @@ impl Search<'_> {
             }
             current[j] = Some(f);
             let s = self.score[j][c];
-            self.visit(j + 1, sum + s, current);
+            self.visit(j + 1, sum + s, current, accept);
         }
         current[j] = None;
-        self.visit(j + 1, sum, current);
+        self.visit(j + 1, sum, current, accept);
+    }
+
+    /// Whether a complete assignment of score `sum` would be kept.
+    fn could_enter(&self, sum: f64) -> bool {
+        self.threshold().is_none_or(|t| sum > t)
     }
 
     fn offer(&mut self, sum: f64, order: u64, current: &[Option<usize>]) {
@@ -135,10 +159,16 @@ mod tests {
         all(c, s, j + 1, cur, sum, out);
     }
 
-    /// The brute-force top k: by score, ties by enumeration order; returned in enumeration order.
+    /// A deterministic "joint gate" rejecting some assignments: those pairing measurement 0 with feature 1.
+    fn gate(a: &[Option<usize>]) -> bool {
+        a.first() != Some(&Some(1))
+    }
+
+    /// The brute-force top k among the accepted: by score, ties by enumeration order; returned in enumeration order.
     fn brute(c: &[Vec<usize>], s: &[Vec<f64>], k: usize) -> Vec<Vec<Option<usize>>> {
         let mut every = Vec::new();
         all(c, s, 0, &mut vec![None; c.len()], 0.0, &mut every);
+        every.retain(|(_, a)| gate(a));
         let mut idx: Vec<usize> = (0..every.len()).collect();
         idx.sort_by(|&a, &b| every[b].0.total_cmp(&every[a].0).then(a.cmp(&b)));
         let mut keep: Vec<usize> = idx.into_iter().take(k.max(1)).collect();
@@ -173,7 +203,7 @@ mod tests {
         /// ties, same order) on random candidate lists with duplicated features.
         #[test]
         fn equals_brute_force((c, s, k) in case()) {
-            let got: Vec<Vec<Option<usize>>> = best(&c, &s, k).into_iter().map(|a| a.to_vec()).collect();
+            let got: Vec<Vec<Option<usize>>> = best(&c, &s, k, gate).into_iter().map(|a| a.to_vec()).collect();
             prop_assert_eq!(got, brute(&c, &s, k));
         }
     }
@@ -183,10 +213,14 @@ mod tests {
         // Two measurements, both gating features 0 and 1: scores favour z0→0, z1→1.
         let c = vec![vec![0, 1], vec![0, 1]];
         let s = vec![vec![5.0, 1.0], vec![1.0, 4.0]];
-        let one = best(&c, &s, 1);
+        let one = best(&c, &s, 1, |_| true);
         assert_eq!(one.len(), 1);
         assert_eq!(&*one[0], &[Some(0), Some(1)]);
         // 2 pairs of distinct features + 4 with one star + 1 all-star = 7.
-        assert_eq!(best(&c, &s, 100).len(), 7);
+        assert_eq!(best(&c, &s, 100, |_| true).len(), 7);
+        // A gate that rejects every pairing leaves the all-star assignment.
+        let star = best(&c, &s, 3, |a| a.iter().all(Option::is_none));
+        assert_eq!(star.len(), 1);
+        assert_eq!(&*star[0], &[None, None]);
     }
 }

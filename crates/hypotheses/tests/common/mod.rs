@@ -29,6 +29,7 @@ pub fn config(scorer: Scorer, method: NiMethod, measurement_noise: Mat2) -> Tree
             ellipse_probability: 0.95,
             min_miss_probability: 1e-9,
             evaluate_on: NiState::Posterior,
+            two_state: None,
         },
         max_assignments: 4096,
         children: naps_hypotheses::Children::All,
