@@ -34,14 +34,19 @@ fn options() -> RealDataOptions {
             RealEstimator::Jcbb,
             RealEstimator::Pos,
             RealEstimator::Naps,
+            RealEstimator::NapsPd,
         ],
         ..RealDataOptions::default()
     }
 }
 
+fn pd() -> Option<&'static realdata::PdModel> {
+    Some(&realdata::pd::model)
+}
+
 fn json(threads: usize) -> String {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    let report = pool.install(|| realdata::run(&data(), &profile(), &options(), None).unwrap());
+    let report = pool.install(|| realdata::run(&data(), &profile(), &options(), pd()).unwrap());
     serde_json::to_string(&report).unwrap()
 }
 
@@ -51,13 +56,13 @@ fn same_options_same_bytes_on_one_or_two_threads() {
     assert_eq!(one, json(2));
     // And the draws depend on the master seed.
     let other = RealDataOptions { master_seed: 2, ..options() };
-    let report = realdata::run(&data(), &profile(), &other, None).unwrap();
+    let report = realdata::run(&data(), &profile(), &other, pd()).unwrap();
     assert_ne!(one, serde_json::to_string(&report).unwrap());
 }
 
 #[test]
 fn every_estimator_flies_the_same_runs_and_the_bounds_hold() {
-    let report = realdata::run(&data(), &profile(), &options(), None).unwrap();
+    let report = realdata::run(&data(), &profile(), &options(), pd()).unwrap();
     let n = options().estimators.len();
     assert!(report.rows.len() >= 2 * n, "at least one segment × 2 seeds: {}", report.rows.len());
     assert_eq!(report.rows.len() % n, 0);
@@ -136,9 +141,40 @@ fn range_noise_fit_recovers_a_known_law() {
 #[test]
 fn bad_options_name_the_field() {
     let o = RealDataOptions { map_sigma: -1.0, ..options() };
-    let e = realdata::run(&data(), &profile(), &o, None).unwrap_err().to_string();
+    let e = realdata::run(&data(), &profile(), &o, pd()).unwrap_err().to_string();
     assert!(e.contains("map_sigma") && e.contains("-1"), "{e}");
     let o = RealDataOptions { robots: Some(vec![9]), ..options() };
-    let e = realdata::run(&data(), &profile(), &o, None).unwrap_err().to_string();
+    let e = realdata::run(&data(), &profile(), &o, pd()).unwrap_err().to_string();
     assert!(e.contains('9'), "{e}");
+}
+
+#[test]
+fn naps_pd_without_its_model_is_an_error_not_a_silent_skip() {
+    let e = realdata::run(&data(), &profile(), &options(), None).unwrap_err().to_string();
+    assert!(e.contains("naps_pd"), "{e}");
+}
+
+#[test]
+fn the_calibrated_table_masks_blind_bearings_and_pools_small_cells() {
+    let p = profile();
+    // Robot 4 is blind right of −0.1 rad: zero there, seen on the left.
+    let t4 = realdata::pd::table(&p, 4, 1.0).unwrap();
+    assert_eq!(t4.p_detect(2.2, -0.4), 0.0);
+    assert!(t4.p_detect(2.2, 0.2) > 0.1);
+    // Robot 2 has no mask: a well-populated cell is the profile's own ratio.
+    let t2 = realdata::pd::table(&p, 2, 1.0).unwrap();
+    let cell = p.detection.cell(3.25, 0.05).unwrap();
+    assert!(cell.n >= realdata::pd::MIN_CELL_N);
+    assert!((t2.p_detect(3.25, 0.05) - cell.p()).abs() < 1e-12);
+    // Outside the field of view, nothing.
+    assert_eq!(t2.p_detect(0.5, 0.0), 0.0);
+    assert_eq!(t2.p_detect(3.0, 0.7), 0.0);
+    // Scaled for the two-state chain, capped at 1.
+    let big = realdata::pd::table(&p, 2, 10.0).unwrap();
+    assert_eq!(big.p_detect(3.25, 0.05), 1.0);
+    // The chain's visibilities from the profile's burst counts.
+    let chain = realdata::pd::two_state(&p).unwrap();
+    let (dd, dm) = (p.burst.after_detect.p(), p.burst.after_miss.p());
+    assert_eq!(chain.after_detection, 1.0);
+    assert!((chain.after_miss - dm / dd).abs() < 1e-12);
 }

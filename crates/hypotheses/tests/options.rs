@@ -98,3 +98,22 @@ fn clutter_star_adds_no_feature() {
     tree.step(&Pose2::identity(), &diag3(1e-3, 1e-3, 1e-4), &scan).unwrap();
     assert_eq!(tree.ml().state().n_features(), 4);
 }
+
+#[test]
+fn two_state_visibility_follows_the_last_frame() {
+    let chain = naps_negative_info::TwoStateVisibility::new(1.0, 0.3, 0.5).unwrap();
+    let mut cfg = common::config(Scorer::Naps, mc(), noise());
+    cfg.negative_info.two_state = Some(chain);
+    cfg.unmatched = Unmatched::Clutter;
+    // Two features ahead, well apart; the robot is sure of itself.
+    let prior = [iso(6.0, 0.0, 0.05), iso(6.0, 1.5, 0.05)];
+    let mut tree = HypothesisTree::new(cfg, Pose2::identity(), &diag3(0.01, 0.01, 0.001), &prior).unwrap();
+    assert!(tree.ml().features().iter().all(|f| f.visibility == 0.5), "the chain's start, not v_ap");
+    // Feature 0 is detected, feature 1 (in view) is not.
+    let z0 = naps_geometry::sensor::observe(&Pose2::identity(), &Vec2::new(6.0, 0.0));
+    tree.step(&Pose2::identity(), &diag3(1e-3, 1e-3, 1e-4), &Scan::new(vec![z0])).unwrap();
+    let ml = tree.ml();
+    assert_eq!(ml.associations_at(1).unwrap(), &[Association::Matched(0)]);
+    assert_eq!(ml.features()[0].visibility, 1.0);
+    assert_eq!(ml.features()[1].visibility, 0.3);
+}

@@ -369,6 +369,10 @@ pub fn run(
                     &prep.baseline(naps_baselines::Method::NearestNeighbour).noise,
                     options.max_groundtruth_gap,
                 );
+                let noise = prep.baseline(naps_baselines::Method::NearestNeighbour).noise;
+                let from_known = known
+                    .map(|k| score::nearest_tube(&field, &input, &truth, segment, &noise, &k.poses))
+                    .unwrap_or_default();
                 let picture = match drawn.and_then(|d| flown.iter().find(|(e, _, _)| *e == d)) {
                     Some((e, f, _)) if k == 0 && s < options.pictures => Some((
                         format!("robot{robot}-segment{s:02}-{}.svg", e.name()),
@@ -412,6 +416,7 @@ pub fn run(
                         online: f.online.clone(),
                         times: segment.frames(&input).iter().map(|fr| fr.time - segment.start_time(&input)).collect(),
                         ceiling,
+                        ceiling_known: from_known,
                         seconds: *secs,
                     })
                     .collect();

@@ -82,8 +82,9 @@ pub fn run_svg(
         c.marker((g.mean[0], g.mean[1]), Marker::Ring, 9.0, &Style::stroke("#666666", 1.0));
     }
     let entry = |label: &str, marker: Option<Marker>, style: Style| LegendEntry { label: label.into(), marker, style };
+    // Top right: the room's tubes lie along the left and the bottom of the view.
     c.legend(
-        (80.0, 60.0),
+        (606.0, 60.0),
         &[
             entry("truth (Vicon)", None, Style::stroke("#000000", 2.0)),
             entry(&format!("{name}, ML"), None, Style::stroke("#e08214", 1.5)),

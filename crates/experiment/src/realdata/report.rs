@@ -38,6 +38,8 @@ pub struct RunRow {
     pub times: Vec<f64>,
     /// The sensor's ceiling on this run's segment ([`super::score::ceiling`]).
     pub ceiling: Counts,
+    /// The nearest tube from the known-association EKF's poses ([`super::score::nearest_tube`]; zero without `known`).
+    pub ceiling_known: Counts,
     /// Wall time of the flight, seconds (not serialised).
     #[serde(skip)]
     pub seconds: f64,
@@ -104,6 +106,8 @@ pub struct Report {
     pub paired: Vec<Paired>,
     /// The sensor's ceiling, pooled over the runs (counted once per run).
     pub ceiling: Counts,
+    /// The nearest tube from the known-association EKF's poses, pooled.
+    pub ceiling_known: Counts,
     /// Every row.
     pub rows: Vec<RunRow>,
     /// `(file name, SVG)` of the runs drawn (not serialised).
@@ -244,11 +248,12 @@ impl Report {
             segment_every: o.segment_every,
             horizon: o.horizon,
         };
-        let mut ceiling = Counts::default();
+        let (mut ceiling, mut ceiling_known) = (Counts::default(), Counts::default());
         for r in rows.iter().filter(|r| Some(r.estimator) == o.estimators.first().copied()) {
             ceiling.add(&r.ceiling);
+            ceiling_known.add(&r.ceiling_known);
         }
-        Report { setting, summaries, paired, ceiling, rows, pictures: Vec::new() }
+        Report { setting, summaries, paired, ceiling, ceiling_known, rows, pictures: Vec::new() }
     }
 
     /// The summary and the comparisons as a plain-text table.
@@ -300,6 +305,14 @@ impl Report {
             pct(self.ceiling.cluster_precision()),
             self.ceiling.reliable
         );
+        if self.ceiling_known.reliable > 0 {
+            let _ = writeln!(
+                s,
+                "nearest tube from the known-association EKF's pose: tube {}%, cluster {}%",
+                pct(self.ceiling_known.precision()),
+                pct(self.ceiling_known.cluster_precision())
+            );
+        }
         for p in &self.paired {
             let (lo, hi) = p.success.interval(Z95);
             let _ = writeln!(

@@ -213,10 +213,26 @@ pub fn ceiling(
     noise: &naps_geometry::MeasurementNoise,
     max_gap: f64,
 ) -> Counts {
+    let Some(log) = dataset.robot(input.robot) else { return Counts::default() };
+    let poses: Vec<Option<Pose2>> =
+        segment.frames(input).iter().map(|f| log.groundtruth.pose_at(f.time, max_gap)).collect();
+    nearest_tube(field, input, truth, segment, noise, &poses)
+}
+
+/// The same from the poses `poses` (one per frame flown) instead of the
+/// truth — from the known-association EKF's, it says how much of an
+/// estimator's loss the pose error alone explains.
+pub fn nearest_tube(
+    field: &Field,
+    input: &EstimatorInput,
+    truth: &[Vec<Truth>],
+    segment: &Segment,
+    noise: &naps_geometry::MeasurementNoise,
+    poses: &[Option<Pose2>],
+) -> Counts {
     let mut c = Counts::default();
-    let Some(log) = dataset.robot(input.robot) else { return c };
-    for (i, frame) in segment.frames(input).iter().enumerate() {
-        let Some(pose) = log.groundtruth.pose_at(frame.time, max_gap) else { continue };
+    for (i, (frame, pose)) in segment.frames(input).iter().zip(poses).enumerate() {
+        let Some(pose) = *pose else { continue };
         for (d, t) in frame.detections.iter().zip(&truth[segment.start_frame + 1 + i]) {
             let Truth::Tube(k) = *t else { continue };
             c.reliable += 1;
