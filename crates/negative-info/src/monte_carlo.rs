@@ -64,6 +64,7 @@
 //! side for a gate: it only costs a count.
 
 use crate::{FootprintProbability, NiError, cov_entries, is_finite_gaussian};
+use naps_geometry::footprint::MAX_SWEEPS;
 use naps_geometry::{Footprint, Gaussian2, Sector, Vec2, chi2_quantile};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -155,8 +156,19 @@ impl MonteCarlo {
     /// Whether the gate ellipse of `g` meets the footprint (step 1 of the
     /// module docs). `false` for a Gaussian with non-finite entries.
     pub fn passes_gate(&self, g: &Gaussian2, sector: &Sector) -> bool {
+        match self.cheap_gate(g, sector) {
+            Gate::Misses => false,
+            Gate::Meets => true,
+            Gate::Undecided => sector.ellipse_meets(g, self.gate),
+        }
+    }
+
+    /// The few-flop part of [`MonteCarlo::passes_gate`]: beyond range, mean
+    /// in the sector, or beyond both straight edges; [`Gate::Undecided`]
+    /// leaves the case to the exact ellipse test.
+    fn cheap_gate(&self, g: &Gaussian2, sector: &Sector) -> Gate {
         if !is_finite_gaussian(g) {
-            return false;
+            return Gate::Misses;
         }
         let (mx, my) = (g.mean[0], g.mean[1]);
         let (sxx, sxy, syy) = cov_entries(g);
@@ -169,10 +181,10 @@ impl MonteCarlo {
         // Beyond range: the disc of radius `reach` around μ misses the range circle.
         let far = range + reach;
         if n2 > far * far {
-            return false;
+            return Gate::Misses;
         }
         if sector.contains_local(&g.mean) {
-            return true;
+            return Gate::Meets;
         }
         // Outside the wedge: distance from μ to the two straight edges.
         let (sh, ch) = (sector.sin_half_angle(), sector.cos_half_angle());
@@ -185,10 +197,27 @@ impl MonteCarlo {
                 dx * dx + dy * dy
             };
             if edge_dist2(sh).min(edge_dist2(-sh)) > reach2 {
-                return false;
+                return Gate::Misses;
             }
         }
-        sector.ellipse_meets(g, self.gate)
+        Gate::Undecided
+    }
+
+    /// Whether the gate ellipse of `g` (robot frame) meets any sweep's
+    /// sector: `any` of [`MonteCarlo::passes_gate`] over the apexes, with
+    /// every sweep's cheap test before any exact ellipse test (the same
+    /// answer: a disjunction does not depend on the order of its terms).
+    fn passes_swept_gate(&self, g: &Gaussian2, footprint: &Footprint) -> bool {
+        let sector = footprint.sector();
+        let mut undecided = [false; MAX_SWEEPS];
+        for (u, a) in undecided.iter_mut().zip(footprint.apexes()) {
+            match self.cheap_gate(&shifted(g, a), sector) {
+                Gate::Meets => return true,
+                Gate::Misses => {}
+                Gate::Undecided => *u = true,
+            }
+        }
+        footprint.apexes().iter().zip(undecided).any(|(a, u)| u && sector.ellipse_meets(&shifted(g, a), self.gate))
     }
 
     /// The number of mapped points `μ + L·z_i` inside the sector, ungated
@@ -277,12 +306,11 @@ impl FootprintProbability for MonteCarlo {
         if let Some(sector) = footprint.as_single() {
             return self.probability(g, sector);
         }
-        let sector = footprint.sector();
-        let shifted = |a: &Vec2| Gaussian2::new_unchecked(g.mean - a, g.cov);
-        if !footprint.apexes().iter().any(|a| self.passes_gate(&shifted(a), sector)) {
+        if !self.passes_swept_gate(g, footprint) {
             return 0.0;
         }
-        if footprint.apexes().iter().any(|a| self.all_points_inside(&shifted(a), sector)) {
+        let sector = footprint.sector();
+        if footprint.apexes().iter().any(|a| self.all_points_inside(&shifted(g, a), sector)) {
             return 1.0;
         }
         let n = self.zx.len().max(1);
@@ -302,22 +330,109 @@ impl MonteCarlo {
     /// The number of mapped points `μ + L·z_i` in any sweep's sector of the
     /// footprint, ungated (0 for a Gaussian with non-finite entries). With a
     /// single sector at the origin it is [`MonteCarlo::count_in_sector`].
+    ///
+    /// A point `p` is counted exactly when `footprint.contains_local(&p)`
+    /// holds, with `p` computed as in [`MonteCarlo::count_in_sector`]. The
+    /// loop is that test rearranged so that the compiler vectorises it: per
+    /// block of [`BLOCK`] points the mapped points are computed once, then
+    /// each sweep's sector marks the points it holds (branch-free, the very
+    /// operations of [`Sector::contains_local`] on `p − a`), and the marks
+    /// are counted. A sweep whose sector no mapped point can reach is left
+    /// out: every `L·z_i` is within `‖L‖_F·max|z_i|` of the mean, so a sector
+    /// whose apex is farther than its range plus that (and a rounding
+    /// margin) from the mean holds none.
     pub fn count_in_footprint(&self, g: &Gaussian2, footprint: &Footprint) -> usize {
         if !is_finite_gaussian(g) {
             return 0;
         }
         let l = g.cholesky_psd();
         let (l11, l21, l22) = (l[(0, 0)], l[(1, 0)], l[(1, 1)]);
+        let (mx, my) = (g.mean[0], g.mean[1]);
         let sector = footprint.sector();
-        self.zx
-            .iter()
-            .zip(&self.zy)
-            .filter(|&(&x, &y)| {
-                let p = Vec2::new(g.mean[0] + l11 * x, g.mean[1] + (l21 * x + l22 * y));
-                footprint.apexes().iter().any(|a| sector.contains_local(&(p - a)))
-            })
-            .count()
+        let range = sector.range();
+        let reach = (l11 * l11 + l21 * l21 + l22 * l22).sqrt() * self.radius;
+        let mut apexes = [Vec2::zeros(); MAX_SWEEPS];
+        let mut n_apexes = 0;
+        for a in footprint.apexes() {
+            let (dx, dy) = (mx - a[0], my - a[1]);
+            let scale = 1.0 + range + mx.abs() + my.abs() + a[0].abs() + a[1].abs();
+            let far = range + reach * (1.0 + 1e-9) + 1e-9 * scale;
+            if dx * dx + dy * dy <= far * far {
+                apexes[n_apexes] = *a;
+                n_apexes += 1;
+            }
+        }
+        let apexes = &apexes[..n_apexes];
+        if apexes.is_empty() {
+            return 0;
+        }
+        let r2max = range * range;
+        let ch = sector.cos_half_angle();
+        let c2 = ch * ch;
+        let (mut px, mut py, mut hit) = ([0.0f64; BLOCK], [0.0f64; BLOCK], [0u64; BLOCK]);
+        let mut count = 0u64;
+        for (zx, zy) in self.zx.chunks(BLOCK).zip(self.zy.chunks(BLOCK)) {
+            // A short last block is padded with NaN, which no sector holds.
+            px.fill(f64::NAN);
+            py.fill(f64::NAN);
+            for (i, (&zx, &zy)) in zx.iter().zip(zy).enumerate() {
+                px[i] = mx + l11 * zx;
+                py[i] = my + (l21 * zx + l22 * zy);
+            }
+            hit.fill(0);
+            for a in apexes {
+                mark_in_sector(&mut hit, &px, &py, a, r2max, c2, ch >= 0.0);
+            }
+            count += hit.iter().sum::<u64>();
+        }
+        count as usize
     }
+}
+
+/// Sets `hit[i]` to 1 where `(px[i], py[i]) − a` lies in the sector of
+/// range² `r2max` and `cos²α = c2` (`convex`: `α ≤ π/2`): the operations of
+/// [`Sector::contains_local`], branch-free over a fixed-size block.
+#[inline]
+fn mark_in_sector(
+    hit: &mut [u64; BLOCK],
+    px: &[f64; BLOCK],
+    py: &[f64; BLOCK],
+    a: &Vec2,
+    r2max: f64,
+    c2: f64,
+    convex: bool,
+) {
+    let (ax, ay) = (a[0], a[1]);
+    if convex {
+        for i in 0..BLOCK {
+            let (qx, qy) = (px[i] - ax, py[i] - ay);
+            let r2 = qx * qx + qy * qy;
+            hit[i] |= u64::from(!(r2 > r2max)) & u64::from(qx >= 0.0) & u64::from(qx * qx >= r2 * c2);
+        }
+    } else {
+        for i in 0..BLOCK {
+            let (qx, qy) = (px[i] - ax, py[i] - ay);
+            let r2 = qx * qx + qy * qy;
+            hit[i] |= u64::from(!(r2 > r2max)) & (u64::from(qx >= 0.0) | u64::from(qx * qx <= r2 * c2));
+        }
+    }
+}
+
+/// Points per block of [`MonteCarlo::count_in_footprint`] (the baseline's
+/// whole set: 128).
+const BLOCK: usize = 128;
+
+/// What the few-flop part of the gate decided.
+enum Gate {
+    Misses,
+    Meets,
+    Undecided,
+}
+
+/// `g` seen from apex `a`: the mean moved by `−a`.
+#[inline]
+fn shifted(g: &Gaussian2, a: &Vec2) -> Gaussian2 {
+    Gaussian2::new_unchecked(g.mean - a, g.cov)
 }
 
 /// One standard-normal point by Box–Muller from two `u64` draws (module docs).

@@ -481,6 +481,27 @@ proptest! {
         }
     }
 
+    /// The blocked, vectorised union count is the plain per-point test for
+    /// point sets that are not a multiple of its block (the padding of the
+    /// last block counts nothing) and for sweeps far enough apart that some
+    /// are left out of the count (`free` apexes span 1.8 R).
+    #[test]
+    fn monte_carlo_union_count_is_the_per_point_test_for_any_set_size(
+        (g, fp) in case(2..=MAX_SWEEPS, -3.0, 1.301),
+        n in prop_oneof![Just(1usize), Just(127), Just(129), 1usize..400],
+    ) {
+        let mc = MonteCarlo::new(n, 5, 0.95).unwrap();
+        let l = g.cholesky_psd();
+        let brute = (0..n)
+            .filter(|&i| {
+                let z = mc.point(i).unwrap();
+                let p = Vec2::new(g.mean[0] + l[(0, 0)] * z[0], g.mean[1] + (l[(1, 0)] * z[0] + l[(1, 1)] * z[1]));
+                fp.contains_local(&p)
+            })
+            .count();
+        prop_assert_eq!(mc.count_in_footprint(&g, &fp), brute);
+    }
+
     /// The scan grid records a swept measurement once: after `record_swept`
     /// a cell counts 1 exactly when its centre is in some sweep's sector (the
     /// sweep at `pose ⊕ mount(i)`, tested by `Sector::contains`), never 2
