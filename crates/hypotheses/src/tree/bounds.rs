@@ -207,8 +207,32 @@ impl ParentBounds {
         sector: &Footprint,
     ) -> bool {
         let reach = self.sqrt_k * (b.sd_max + (rho.norm() + moved) * child.sd_theta);
-        sector.distance_to(rho) > (moved + reach) * (1.0 + 1e-9) + 1e-9
+        let threshold = (moved + reach) * (1.0 + 1e-9) + 1e-9;
+        surely_farther_than(sector, rho, threshold) || sector.distance_to(rho) > threshold
     }
+}
+
+/// True only when `footprint.distance_to(rho) > threshold` certainly holds,
+/// decided with a few flops per sweep and no square root: each sweep's
+/// sector lies in the disc of its range around its apex `a` and (for a
+/// half-angle α ≤ π/2) in the half-planes behind its apex and outside its
+/// two edge lines, so with `d = rho − a` its distance is at least
+/// `|d| − R`, `−d_x` and `n±·d` (`n± = (−sin α, ±cos α)`, the edges'
+/// outward normals). A margin far above the rounding of either computation
+/// keeps "certainly" certain; everything else goes to `distance_to`.
+#[inline]
+fn surely_farther_than(footprint: &Footprint, rho: &naps_geometry::Vec2, threshold: f64) -> bool {
+    let sector = footprint.sector();
+    let range = sector.range();
+    let (sh, ch) = (sector.sin_half_angle(), sector.cos_half_angle());
+    let convex = ch >= 0.0;
+    footprint.apexes().iter().all(|a| {
+        let (dx, dy) = (rho[0] - a[0], rho[1] - a[1]);
+        let far = threshold + 1e-9 * (1.0 + range + dx.abs() + dy.abs());
+        let beyond_arc = range + far;
+        let beyond_line = convex && (-dx > far || dy * ch - dx * sh > far || -dy * ch - dx * sh > far);
+        beyond_line || dx * dx + dy * dy > beyond_arc * beyond_arc
+    })
 }
 
 /// True when the Bhattacharyya coefficient of two pose Gaussians with mean
@@ -228,4 +252,47 @@ pub(super) fn bhattacharyya_surely_below(diff: &naps_geometry::Vec3, c1: &Mat3, 
     let q_theta = if t > 0.0 { dt * dt / t } else { 0.0 };
     // A relative margin for the rounding of the 2×2 inverse.
     q_pos.max(q_theta) * (1.0 - 1e-9) > far
+}
+
+#[cfg(test)]
+mod tests {
+    use super::surely_farther_than;
+    use naps_geometry::{Footprint, Sector, Vec2};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 4096, rng_seed: proptest::test_runner::RngSeed::Fixed(0xB0D5), ..ProptestConfig::default() })]
+
+        /// The square-root-free prefilter only says "farther" where the
+        /// footprint's exact distance is farther: narrow, right-angled and
+        /// wider-than-a-half-plane sectors, one to six sweeps anywhere near,
+        /// points around and inside, thresholds from 0 to beyond the range.
+        #[test]
+        fn the_prefilter_never_contradicts_the_distance(
+            range in 1.0..40.0f64,
+            half in prop_oneof![Just(0.19634954084936207f64), Just(std::f64::consts::FRAC_PI_2), 0.01..3.1f64],
+            apexes in proptest::collection::vec((-8.0..8.0f64, -3.0..3.0f64), 1..=6),
+            point in (-60.0..60.0f64, -60.0..60.0f64),
+            threshold in prop_oneof![Just(0.0f64), 0.0..50.0f64],
+        ) {
+            let sector = Sector::new(range, half).unwrap();
+            let apexes: Vec<Vec2> = apexes.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+            let fp = Footprint::swept(sector, &apexes).unwrap();
+            let rho = Vec2::new(point.0, point.1);
+            if surely_farther_than(&fp, &rho, threshold) {
+                prop_assert!(fp.distance_to(&rho) > threshold, "{rho:?} at {} ≤ {threshold}", fp.distance_to(&rho));
+            }
+        }
+    }
+
+    /// It does rule out the common cases (behind, beside, beyond range), or it would be no prefilter.
+    #[test]
+    fn the_prefilter_rules_out_points_behind_beside_and_beyond() {
+        let sector = Sector::new(20.0, 0.19634954084936207).unwrap();
+        let fp = Footprint::swept(sector, &[Vec2::new(-3.0, 0.0), Vec2::new(-2.0, 0.0), Vec2::zeros()]).unwrap();
+        for p in [Vec2::new(-10.0, 0.0), Vec2::new(5.0, 8.0), Vec2::new(5.0, -8.0), Vec2::new(30.0, 0.0)] {
+            assert!(surely_farther_than(&fp, &p, 1.0), "{p:?}");
+        }
+        assert!(!surely_farther_than(&fp, &Vec2::new(10.0, 0.0), 0.0));
+    }
 }
