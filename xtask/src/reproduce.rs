@@ -36,6 +36,10 @@ OPTIONS:
     --out DIR        Output directory (default out/reproduce)
     --resume         Reuse the finished points of an interrupted run in DIR
     --force          Replace results of a different run (another configuration hash) in DIR
+    --no-flight-cache
+                     Fly every point of every sweep; by default the sweeps share DIR/.flights,
+                     so a (configuration, mission, scorer) that several figures use (the
+                     baseline point of each) is flown once — the same output bytes either way
     -h, --help       Print this help
 
 Writes DIR/fig4-1.svg, and per sweep DIR/NAME.{csv,svg,missions.csv,json}, then
@@ -55,6 +59,8 @@ pub(crate) struct Options {
     out: PathBuf,
     resume: bool,
     force: bool,
+    /// Share flown missions between the sweeps (OUT/.flights); `--no-flight-cache` flies every point.
+    flight_cache: bool,
 }
 
 pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
@@ -65,6 +71,7 @@ pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
         out: PathBuf::from("out/reproduce"),
         resume: false,
         force: false,
+        flight_cache: true,
     };
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -78,6 +85,7 @@ pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
             "--quick" => o.quick = true,
             "--resume" => o.resume = true,
             "--force" => o.force = true,
+            "--no-flight-cache" => o.flight_cache = false,
             "--figure" => o.figure = Some(value("--figure")?),
             "--out" => o.out = PathBuf::from(value("--out")?),
             "--missions" => {
@@ -194,6 +202,14 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
         o.out.display(),
         if o.resume { ", resuming" } else { "" }
     );
+    // Fly each distinct (configuration, mission, scorer) once per run: the
+    // sweeps share OUT/.flights, emptied unless resuming (its records are
+    // only valid for the binary that flew them).
+    let flights_dir = o.out.join(".flights");
+    if o.flight_cache && !o.resume && flights_dir.exists() {
+        std::fs::remove_dir_all(&flights_dir)
+            .map_err(|e| Failure::runtime(format!("cannot empty '{}': {e}", flights_dir.display())))?;
+    }
     let started = Instant::now();
     let interrupt = interrupt_flag();
 
@@ -240,6 +256,9 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
         let t = Instant::now();
         let mut cmd = Command::new(&naps);
         cmd.arg("sweep").arg(&f.file).arg("--out").arg(&o.out).args(&extra);
+        if o.flight_cache {
+            cmd.arg("--flight-cache").arg(&flights_dir);
+        }
         if o.resume {
             cmd.arg("--resume");
         }

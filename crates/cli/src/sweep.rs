@@ -2,7 +2,9 @@
 
 use super::Failure;
 use super::common::{guard_output, interrupt_flag, progress_bar, write_atomic};
-use naps_experiment::sweep::{MissionRow, PointSummary, Shard, Sweep, SweepError, missions_csv, parse_missions_csv};
+use naps_experiment::sweep::{
+    CacheUse, FlightCache, MissionRow, PointSummary, Shard, Sweep, SweepError, missions_csv, parse_missions_csv,
+};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::time::Instant;
@@ -29,6 +31,12 @@ same bytes as an uninterrupted run.
 Ctrl-C (or SIGTERM) stops cleanly: the missions in flight finish, the unfinished point is
 discarded, every finished point stays in DIR/.points/NAME/, and the command prints how to resume;
 exit code 130. A second Ctrl-C quits at once (no file is ever left half-written).
+
+--flight-cache CDIR keeps every flown mission in CDIR, keyed by the point's and the series'
+configuration fingerprints, scorer and seed, and takes from it every (series, mission) already
+there instead of flying it: sweeps that share points (every figure repeats the baseline) fly them
+once, with the same output bytes. `cargo xtask reproduce` uses OUT/.flights (emptied unless
+--resume); a cache is only valid for the binary that filled it.
 
 DIR/NAME.json records the run's configuration hash (n, seed, swept values, each series' scorer and
 configuration fingerprint). A DIR that holds the results of a different run is refused (exit 2)
@@ -73,6 +81,10 @@ pub(crate) struct Args {
     /// Print what would be flown (a last line `missions N`: points × series × missions) and exit.
     #[arg(long)]
     dry_run: bool,
+    /// Take already flown missions from this directory and add the new ones
+    /// (the same bytes as without it; see below).
+    #[arg(long, value_name = "CDIR")]
+    flight_cache: Option<PathBuf>,
 }
 
 /// The checkpoint file of `point`.
@@ -138,6 +150,8 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
     std::fs::create_dir_all(&points_dir)
         .map_err(|e| Failure::runtime(format!("cannot create '{}': {e}", points_dir.display())))?;
 
+    let cache = args.flight_cache.as_deref().map(FlightCache::new).transpose().map_err(Failure::runtime)?;
+    let mut cache_use = CacheUse::default();
     let started = Instant::now();
     let bar = progress_bar(flights, &sweep.name);
     let per_point_flights = sweep.flights(1, n, shard);
@@ -167,8 +181,12 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
                 Err(why) => bar.suspend(|| eprintln!("{}: flying point {point} again: {why}", path.display())),
             }
         }
-        let rows = match sweep.run_point_until(point, &missions, &|k| bar.inc(k), &stop) {
-            Ok(rows) => rows,
+        let rows = match sweep.run_point_cached(point, &missions, &|k| bar.inc(k), &stop, cache.as_ref()) {
+            Ok((rows, used)) => {
+                cache_use.flown += used.flown;
+                cache_use.reused += used.reused;
+                rows
+            }
             Err(e @ SweepError::Interrupted { .. }) => {
                 bar.finish_and_clear();
                 return Err(interrupted(&args, &points_dir, &kept, Some(e)));
@@ -185,11 +203,14 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
     }
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
-    let note = if resumed > 0 { format!(", {resumed} points resumed") } else { String::new() };
+    let mut note = if resumed > 0 { format!(", {resumed} points resumed") } else { String::new() };
+    if let Some(c) = &cache {
+        note.push_str(&format!(", {} flights reused from {}", cache_use.reused, c.dir().display()));
+    }
     eprintln!(
         "{}: {} missions in {wall:.1} s on {} threads{note}",
         sweep.name,
-        flights - per_point_flights * resumed as u64,
+        flights - per_point_flights * resumed as u64 - cache_use.reused,
         rayon::current_num_threads()
     );
     if selected.len() < all {
@@ -243,6 +264,9 @@ fn resume_command(args: &Args) -> String {
     }
     if let Some(shard) = args.shard.filter(|s| !s.is_whole()) {
         c.push_str(&format!(" --shard {shard}"));
+    }
+    if let Some(cache) = &args.flight_cache {
+        c.push_str(&format!(" --flight-cache {}", cache.display()));
     }
     c.push_str(" --resume");
     c

@@ -59,7 +59,9 @@
 //! This file holds the types; `spec.rs` reads and checks a sweep file,
 //! `run.rs` flies the points and summarises them, `io.rs` writes and reads
 //! every file of a sweep (per-mission CSV, point checkpoints, shard headers,
-//! summary CSV, information JSON), `merge.rs` puts shards back together.
+//! summary CSV, information JSON), `merge.rs` puts shards back together, `flights.rs` keeps flown missions
+//! for reuse across sweeps ([`FlightCache`]: each distinct configuration,
+//! mission and scorer flown once per reproduction).
 
 use crate::estimator::Estimator;
 use crate::mission::{Ending, MissionRecord, fly};
@@ -77,11 +79,13 @@ use std::str::FromStr;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use toml::{Table, Value};
 
+mod flights;
 mod io;
 mod merge;
 mod run;
 mod spec;
 
+pub use flights::{CacheUse, FLIGHT_FORMAT, FlightCache, FlightKey, Flights};
 pub use io::{
     InfoPoint, InfoSeries, PointHeader, ShardHeader, ShardInput, SweepInfo, missions_csv, parse_missions_csv,
 };

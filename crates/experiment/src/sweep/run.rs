@@ -41,6 +41,27 @@ impl Sweep {
         progress: &(dyn Fn(u64) + Sync),
         stop: &AtomicBool,
     ) -> Result<Vec<MissionRow>, SweepError> {
+        Ok(self.run_point_cached(point, missions, progress, stop, None)?.0)
+    }
+
+    /// [`Sweep::run_point_until`] with a [`FlightCache`]: every (series,
+    /// mission) found in the cache is taken from it instead of flown, the
+    /// flights made are added to it, and the rows are those of an uncached
+    /// run, bit for bit (flights.rs). A cache file that cannot be read is
+    /// flown again and rewritten. Also says how many flights were flown and
+    /// how many reused.
+    ///
+    /// # Errors
+    /// As [`Sweep::run_point_until`], and [`SweepError::Read`] when the
+    /// cache cannot be written.
+    pub fn run_point_cached(
+        &self,
+        point: usize,
+        missions: &[u64],
+        progress: &(dyn Fn(u64) + Sync),
+        stop: &AtomicBool,
+        cache: Option<&FlightCache>,
+    ) -> Result<(Vec<MissionRow>, CacheUse), SweepError> {
         let p = self.points.get(point).ok_or_else(|| SweepError::Records {
             origin: self.origin.clone(),
             message: format!("no point {point}: the sweep has {} points", self.points.len()),
@@ -56,6 +77,14 @@ impl Sweep {
         for (s, config) in p.series.iter().enumerate() {
             preps.push(Prepared::new(config.clone()).map_err(|e| fail(s, e))?);
         }
+        let keys: Vec<FlightKey> = p
+            .series
+            .iter()
+            .zip(&self.series)
+            .map(|(config, spec)| FlightKey::new(&p.config, config, spec.scorer, self.seed))
+            .collect();
+        let cached: Vec<Flights> =
+            keys.iter().map(|k| cache.and_then(|c| c.load(k).ok()).unwrap_or_default()).collect();
         let flights = self.series.len() as u64;
         let flown = AtomicU64::new(0);
         let per_mission: Vec<Result<Vec<MissionRecord>, SweepError>> = missions
@@ -69,10 +98,17 @@ impl Sweep {
                     });
                 }
                 let seed = MissionSeed { master: self.seed, mission: m };
-                let world = sample_world(&p.config, &seed);
+                let mut world = None;
                 let mut out = Vec::with_capacity(self.series.len());
                 for (s, (spec, prep)) in self.series.iter().zip(&preps).enumerate() {
-                    out.push(fly(prep, &world, &seed, spec.scorer, false).map_err(|e| fail(s, e))?.0);
+                    let record = match cached[s].get(&m) {
+                        Some(r) => r.clone(),
+                        None => {
+                            let world = world.get_or_insert_with(|| sample_world(&p.config, &seed));
+                            fly(prep, world, &seed, spec.scorer, false).map_err(|e| fail(s, e))?.0
+                        }
+                    };
+                    out.push(record);
                 }
                 progress(flights);
                 flown.fetch_add(1, Ordering::Relaxed);
@@ -88,6 +124,19 @@ impl Sweep {
             });
         }
         let mut per_mission = per_mission.into_iter().collect::<Result<Vec<_>, _>>()?;
+        let mut used = CacheUse::default();
+        for (s, (key, mut stored)) in keys.iter().zip(cached).enumerate() {
+            let before = stored.len();
+            for records in &per_mission {
+                stored.entry(records[s].mission).or_insert_with(|| records[s].clone());
+            }
+            let added = (stored.len() - before) as u64;
+            used.flown += added;
+            used.reused += missions.len() as u64 - added;
+            if let (Some(c), true) = (cache, added > 0) {
+                c.store(key, &stored)?;
+            }
+        }
         let x = p.x.to_string();
         let mut rows = Vec::with_capacity(missions.len() * self.series.len());
         for (s, spec) in self.series.iter().enumerate() {
@@ -96,7 +145,7 @@ impl Sweep {
                 rows.push(MissionRow { point, x: x.clone(), series: spec.name.clone(), record });
             }
         }
-        Ok(rows)
+        Ok((rows, used))
     }
 
     /// Flies shard `shard` of `n` missions at every point ([`Sweep::run_point`] in turn).
