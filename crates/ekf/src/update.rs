@@ -92,30 +92,19 @@ impl SlamState {
         check_finite("updated mean", &mean)?;
         self.mean = mean;
         // P ← P − K Mᵀ − M Kᵀ + K S Kᵀ = P − K Mᵀ − E Kᵀ, column by column.
-        // Entry (i, j) subtracts Σ_c (K_ic·M_jc + E_ic·K_jc) for i ≥ j; the
-        // upper part of column j takes, for r < j, the very same products in
-        // the same order as entry (j, r) does, so P stays exactly symmetric
-        // without a strided mirroring pass, and both loops are contiguous.
-        for j in 0..n {
-            let col = self.cov.col_as_slice_mut(j);
-            let (upper, lower) = col.split_at_mut(j);
-            for c in 0..k2 {
-                let (mc, kc, ec) = (&m[c * n..(c + 1) * n], &kmat[c * n..(c + 1) * n], &e[c * n..(c + 1) * n]);
-                let (a, b) = (mc[j], kc[j]);
-                for ((x, k), r) in lower.iter_mut().zip(&kc[j..]).zip(&ec[j..]) {
-                    *x -= k * a + r * b;
-                }
-                let (kj, ej) = (kc[j], ec[j]);
-                for ((x, mr), kr) in upper.iter_mut().zip(&mc[..j]).zip(&kc[..j]) {
-                    *x -= kj * mr + ej * kr;
-                }
-            }
-            // A variance that the update (almost) removes can end a few ulps
-            // below zero by rounding; a variance is never negative
-            // (tests/regressions.rs in naps-experiment).
-            if lower[0] < 0.0 {
-                lower[0] = 0.0;
-            }
+        // Entry (i, j) subtracts, for c = 0 … 2k − 1 in turn, K_ic·M_jc + E_ic·K_jc
+        // for i ≥ j; the upper part of column j takes, for r < j, the very same
+        // products in the same order as entry (j, r) does, so P stays exactly
+        // symmetric without a strided mirroring pass, and both loops are
+        // contiguous. The 2k columns are applied together per entry (one
+        // pass over P; the order of the subtractions per entry is unchanged),
+        // with 2k a constant for the common sizes so that the loop vectorises.
+        let cols = Factors { n, m: &m, k: &kmat, e: &e };
+        match k2 {
+            2 => cols.subtract_from::<2>(&mut self.cov),
+            4 => cols.subtract_from::<4>(&mut self.cov),
+            6 => cols.subtract_from::<6>(&mut self.cov),
+            _ => cols.subtract_from_any(&mut self.cov, k2),
         }
         self.stamp.bump();
         Ok(())
@@ -181,5 +170,141 @@ impl SlamState {
         }
         self.stamp.bump();
         Ok(self.n_features() - 1)
+    }
+}
+
+/// The factors of the update's rank-2k correction, column-major `n × 2k`:
+/// `M = PHᵀ`, the gain `K` and `E = M − K·S`.
+struct Factors<'a> {
+    n: usize,
+    m: &'a [f64],
+    k: &'a [f64],
+    e: &'a [f64],
+}
+
+impl Factors<'_> {
+    /// `P ← P − K Mᵀ − E Kᵀ` for `2k = K2` (see [`SlamState::update`]).
+    fn subtract_from<const K2: usize>(&self, cov: &mut faer::Mat<f64>) {
+        let n = self.n;
+        let (m, k, e): ([&[f64]; K2], [&[f64]; K2], [&[f64]; K2]) = (
+            std::array::from_fn(|c| &self.m[c * n..(c + 1) * n]),
+            std::array::from_fn(|c| &self.k[c * n..(c + 1) * n]),
+            std::array::from_fn(|c| &self.e[c * n..(c + 1) * n]),
+        );
+        for j in 0..n {
+            let col = cov.col_as_slice_mut(j);
+            let (upper, lower) = col.split_at_mut(j);
+            let len = n - j;
+            let (a, b): ([f64; K2], [f64; K2]) = (std::array::from_fn(|c| m[c][j]), std::array::from_fn(|c| k[c][j]));
+            let (kl, el): ([&[f64]; K2], [&[f64]; K2]) =
+                (std::array::from_fn(|c| &k[c][j..][..len]), std::array::from_fn(|c| &e[c][j..][..len]));
+            let lower = &mut lower[..len];
+            subtract_columns(lower, &kl, &a, &el, &b);
+            let ej: [f64; K2] = std::array::from_fn(|c| e[c][j]);
+            let (mu, ku): ([&[f64]; K2], [&[f64]; K2]) =
+                (std::array::from_fn(|c| &m[c][..j]), std::array::from_fn(|c| &k[c][..j]));
+            subtract_columns(&mut upper[..j], &mu, &b, &ku, &ej);
+            clamp_variance(lower);
+        }
+    }
+
+    /// [`Factors::subtract_from`] for any `2k`.
+    fn subtract_from_any(&self, cov: &mut faer::Mat<f64>, k2: usize) {
+        let n = self.n;
+        for j in 0..n {
+            let col = cov.col_as_slice_mut(j);
+            let (upper, lower) = col.split_at_mut(j);
+            for c in 0..k2 {
+                let (mc, kc, ec) =
+                    (&self.m[c * n..(c + 1) * n], &self.k[c * n..(c + 1) * n], &self.e[c * n..(c + 1) * n]);
+                let (a, b) = (mc[j], kc[j]);
+                for ((x, k), r) in lower.iter_mut().zip(&kc[j..]).zip(&ec[j..]) {
+                    *x -= k * a + r * b;
+                }
+                let (kj, ej) = (kc[j], ec[j]);
+                for ((x, mr), kr) in upper.iter_mut().zip(&mc[..j]).zip(&kc[..j]) {
+                    *x -= kj * mr + ej * kr;
+                }
+            }
+            clamp_variance(lower);
+        }
+    }
+}
+
+/// `x_i −= u_c[i]·s_c + v_c[i]·t_c` for `c = 0 … K2 − 1` in turn, per entry.
+/// A function of its own so that `x` is known not to alias the factors
+/// (and every slice is cut to `x`'s length): the loop then vectorises.
+#[inline(never)]
+fn subtract_columns<const K2: usize>(x: &mut [f64], u: &[&[f64]; K2], s: &[f64; K2], v: &[&[f64]; K2], t: &[f64; K2]) {
+    let n = x.len();
+    let u: [&[f64]; K2] = std::array::from_fn(|c| &u[c][..n]);
+    let v: [&[f64]; K2] = std::array::from_fn(|c| &v[c][..n]);
+    for i in 0..n {
+        for c in 0..K2 {
+            x[i] -= u[c][i] * s[c] + v[c][i] * t[c];
+        }
+    }
+}
+
+/// A variance that the update (almost) removes can end a few ulps below
+/// zero by rounding; a variance is never negative (tests/regressions.rs in
+/// naps-experiment). `lower[0]` is the diagonal entry of its column.
+#[inline]
+fn clamp_variance(lower: &mut [f64]) {
+    if let Some(v) = lower.first_mut().filter(|v| **v < 0.0) {
+        *v = 0.0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Factors;
+
+    /// A deterministic, well-spread pseudo-random sequence (xorshift64*).
+    fn values(seed: u64, count: usize) -> Vec<f64> {
+        let mut s = seed;
+        (0..count)
+            .map(|_| {
+                s ^= s >> 12;
+                s ^= s << 25;
+                s ^= s >> 27;
+                (s.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    /// The per-size loops (2k = 2, 4, 6) subtract the same products in the
+    /// same order as the general loop, so they give the same matrix bit for
+    /// bit, at sizes around the vector width and the map sizes of a mission.
+    #[test]
+    fn fixed_size_corrections_equal_the_general_one_bit_for_bit() {
+        for n in [3usize, 4, 5, 7, 35, 52, 83] {
+            for (k2, seed) in [(2usize, 1u64), (4, 2), (6, 3)] {
+                let (m, k, e) = (values(seed, n * k2), values(seed + 10, n * k2), values(seed + 20, n * k2));
+                let p = values(seed + 30, n * n);
+                let start = faer::Mat::<f64>::from_fn(n, n, |i, j| {
+                    p[i.max(j) * n + i.min(j)] + 4.0 * f64::from(u8::from(i == j))
+                });
+                let factors = Factors { n, m: &m, k: &k, e: &e };
+                let (mut fixed, mut general) = (start.clone(), start.clone());
+                match k2 {
+                    2 => factors.subtract_from::<2>(&mut fixed),
+                    4 => factors.subtract_from::<4>(&mut fixed),
+                    _ => factors.subtract_from::<6>(&mut fixed),
+                }
+                factors.subtract_from_any(&mut general, k2);
+                for j in 0..n {
+                    for i in 0..n {
+                        assert_eq!(
+                            fixed[(i, j)].to_bits(),
+                            general[(i, j)].to_bits(),
+                            "n = {n}, 2k = {k2}, ({i}, {j})"
+                        );
+                        assert_eq!(fixed[(i, j)].to_bits(), fixed[(j, i)].to_bits(), "symmetric: n = {n}, ({i}, {j})");
+                    }
+                }
+                assert_ne!(fixed[(0, 0)], start[(0, 0)], "the correction did something");
+            }
+        }
     }
 }
