@@ -255,8 +255,9 @@ impl HypothesisTree {
         }
         // If every survivor failed to materialise, the tree keeps the predicted ML.
         let fallback = parents[0].clone();
-        // 2–3. Branch and score.
-        let mut plans = Vec::new();
+        // 2–3. Branch and score (room for a few children per parent: the
+        // plans are large, and growing the vector moves them all).
+        let mut plans = Vec::with_capacity(parents.len() * (1 + 2 * scan.measurements.len()));
         let groups = scan.sweep_groups();
         for (pi, parent) in parents.iter().enumerate() {
             self.branch(pi, parent, scan, &groups, &mut plans, &mut diag)?;
@@ -275,8 +276,12 @@ impl HypothesisTree {
         let mut next = Vec::with_capacity(kept.len());
         for plan in kept {
             remaining[plan.parent] -= 1;
-            let parent =
-                if remaining[plan.parent] == 0 { parents[plan.parent].take() } else { parents[plan.parent].clone() };
+            let new_features = plan.assignment.iter().filter(|a| a.is_none()).count();
+            let parent = if remaining[plan.parent] == 0 {
+                parents[plan.parent].take()
+            } else {
+                parents[plan.parent].as_ref().map(|p| copy_for_child(p, new_features))
+            };
             let Some(parent) = parent else { continue };
             match self.materialise(parent, plan, scan, step) {
                 Ok(h) => next.push(h),
@@ -587,6 +592,23 @@ impl HypothesisTree {
             h.push_history(step, associations.into_boxed_slice());
         }
         Ok(h)
+    }
+}
+
+/// A copy of `parent` for one of its children, with room in the feature
+/// list for the `new_features` the child adds (a plain clone has none, and
+/// the first `push` would move the list).
+fn copy_for_child(parent: &Hypothesis, new_features: usize) -> Hypothesis {
+    let mut features = Vec::with_capacity(parent.features.len() + new_features);
+    features.extend_from_slice(&parent.features);
+    Hypothesis {
+        state: parent.state.clone(),
+        features,
+        total: parent.total,
+        last: parent.last,
+        rank_score: parent.rank_score,
+        history: parent.history.clone(),
+        grid: parent.grid.clone(),
     }
 }
 
