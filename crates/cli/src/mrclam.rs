@@ -1,4 +1,5 @@
-//! `naps mrclam`: the UTIAS MRCLAM datasets (real data) — calibrate the camera.
+//! `naps mrclam`: the UTIAS MRCLAM datasets (real data) — calibrate the camera,
+//! check its detection models, fly the estimators.
 use super::Failure;
 use super::common::write_atomic;
 use naps_experiment::realdata::{self, DetectionSet, MapChange, RealDataOptions, RealEstimator};
@@ -21,6 +22,12 @@ is the --profile (default: the committed dataset-6 calibration, used unchanged o
 dataset). `known` reads the barcodes (the upper bound); with --detections landmarks the
 other robots are removed by their barcode class (an oracle).
 
+`reliability` checks the detection models against what the camera did: for every tube in
+every clock frame inside the field of view (seen from the Vicon pose, occluded ones kept),
+the P_D each model predicts (scalar: naps' prior v; table: the profile's P_D(r, b) with the
+blind masks; two_state: naps_pd's chain) against whether the frame holds a detection of that
+tube; bins, Brier score and log loss, and with --svg the diagram.
+
 `calibrate` measures the camera against the Vicon ground truth: the field of view, per-robot
 blind bearings, P_D by range and bearing on the camera clock (unlogged empty frames put
 back), range and bearing noise by range, and P(detect | detected before) vs
@@ -31,7 +38,8 @@ A malformed file is reported with its name, line number, field and text (exit 2)
 
 Examples:
   naps mrclam calibrate --data fixtures/mrclam/dataset6-excerpt --robots 1,2 --out out/excerpt-profile.toml
-  naps mrclam run --data fixtures/mrclam/dataset6-excerpt --robots 2 --seeds 2 --horizon 30 --segment-every 10 --skip 5";
+  naps mrclam run --data fixtures/mrclam/dataset6-excerpt --robots 2 --seeds 2 --horizon 30 --segment-every 10 --skip 5
+  naps mrclam reliability --data fixtures/mrclam/dataset6-excerpt --svg out/reliability.svg";
 
 /// Arguments of `naps mrclam` (help text in [`AFTER_HELP`]).
 #[derive(Debug, clap::Args)]
@@ -47,6 +55,35 @@ enum Sub {
     Calibrate(CalibrateArgs),
     /// Fly the estimators over the robots' logs with the barcodes hidden; score association and pose.
     Run(Box<RunArgs>),
+    /// The detection models (scalar, table, two-state) against the detections: a reliability diagram.
+    Reliability(ReliabilityArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct ReliabilityArgs {
+    /// The dataset directory.
+    #[arg(long, value_name = "DIR")]
+    data: PathBuf,
+
+    /// The sensor profile (default: the committed dataset-6 calibration).
+    #[arg(long, value_name = "FILE")]
+    profile: Option<PathBuf>,
+
+    /// The robots, comma-separated (default: all of the dataset's).
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    robots: Option<Vec<u32>>,
+
+    /// Occluded tubes: keep (what the estimator faces) or drop (what the table was fitted on).
+    #[arg(long, default_value = "keep", value_parser = ["keep", "drop"])]
+    occluded: String,
+
+    /// Write the diagram as an SVG.
+    #[arg(long, value_name = "FILE")]
+    svg: Option<PathBuf>,
+
+    /// Write the bins and scores as JSON.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -164,19 +201,55 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
     match args.command {
         Sub::Calibrate(a) => run_calibrate(a),
         Sub::Run(a) => run_run(*a),
+        Sub::Reliability(a) => run_reliability(a),
     }
+}
+
+fn load_profile(path: Option<&std::path::Path>) -> Result<SensorProfile, Failure> {
+    match path {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).map_err(|e| Failure::config(format!("--profile {}: {e}", p.display())))?;
+            SensorProfile::from_toml(&text, &p.display().to_string()).map_err(failure)
+        }
+        None => SensorProfile::from_toml(DATASET6_PROFILE, "the embedded dataset-6 profile").map_err(failure),
+    }
+}
+
+fn realdata_failure(e: realdata::RealDataError) -> Failure {
+    match e {
+        realdata::RealDataError::Mrclam(e) => failure(e),
+        realdata::RealDataError::Experiment(e) => Failure::runtime(e),
+        e => Failure::config(e),
+    }
+}
+
+fn run_reliability(a: ReliabilityArgs) -> Result<(), Failure> {
+    let data = Dataset::from_dir(&a.data).map_err(failure)?;
+    let profile = load_profile(a.profile.as_deref())?;
+    let r = {
+        use realdata::reliability::{Occluded, reliability};
+        let occluded = if a.occluded == "drop" { Occluded::Drop } else { Occluded::Keep };
+        reliability(&data, &profile, a.robots.as_deref(), occluded).map_err(realdata_failure)?
+    };
+    print!("{}", r.table());
+    if let Some(path) = &a.svg {
+        let robots = r.robots.iter().map(u32::to_string).collect::<Vec<_>>().join(",");
+        let title = format!("{}, robots {robots}: predicted P_D against detections", data.name);
+        write_atomic(path, r.svg(&title).as_bytes())?;
+        println!("diagram:  {}", path.display());
+    }
+    if let Some(path) = &a.json {
+        let text = serde_json::to_string_pretty(&r).map_err(Failure::runtime)?;
+        write_atomic(path, text.as_bytes())?;
+        println!("report:   {}", path.display());
+    }
+    Ok(())
 }
 
 fn run_run(a: RunArgs) -> Result<(), Failure> {
     let data = Dataset::from_dir(&a.data).map_err(failure)?;
-    let profile = match &a.profile {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).map_err(|e| Failure::config(format!("--profile {}: {e}", p.display())))?;
-            SensorProfile::from_toml(&text, &p.display().to_string()).map_err(failure)?
-        }
-        None => SensorProfile::from_toml(DATASET6_PROFILE, "the embedded dataset-6 profile").map_err(failure)?,
-    };
+    let profile = load_profile(a.profile.as_deref())?;
     let options = RealDataOptions {
         robots: a.robots,
         seeds: a.seeds,
@@ -211,12 +284,8 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
         ..RealDataOptions::default()
     };
     let t = std::time::Instant::now();
-    let report =
-        realdata::run(&data, &profile, &options, Some(&naps_experiment::realdata::pd::model)).map_err(|e| match e {
-            realdata::RealDataError::Mrclam(e) => failure(e),
-            realdata::RealDataError::Experiment(e) => Failure::runtime(e),
-            e => Failure::config(e),
-        })?;
+    let report = realdata::run(&data, &profile, &options, Some(&naps_experiment::realdata::pd::model))
+        .map_err(realdata_failure)?;
     let wall = t.elapsed().as_secs_f64();
     print!("{}", report.table());
     let runs = report.rows.iter().map(|r| r.run).max().map_or(0, |m| m + 1);

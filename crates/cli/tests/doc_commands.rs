@@ -11,8 +11,8 @@
 //!    parsed without its `[optional]` parts and with all of them, once per
 //!    alternative; its placeholders (`N`, `FILE`, `K/N`, …) are replaced by
 //!    values of their kind from [`sample`] — an unknown placeholder fails, so
-//!    a new one is a conscious addition. A bare mention (`naps sweep` in
-//!    prose) must name a real subcommand.
+//!    a new one is a conscious addition. A bare mention (`naps sweep`,
+//!    `naps mrclam run` in prose) must name a real subcommand.
 //! 2. **The cheap ones run end to end** against the real binary (snapbox),
 //!    in one scratch directory and in documented order, and must exit 0; a
 //!    `> FILE` redirection is honoured. The overrides, and only these: `naps
@@ -62,8 +62,18 @@ fn documented() -> Vec<DocCommand> {
 }
 
 /// The subcommands of `naps`.
+/// Every subcommand path: `sweep`, `mrclam`, `mrclam run`, …
 fn subcommands() -> Vec<String> {
-    naps_cli::command().get_subcommands().map(|s| s.get_name().to_string()).collect()
+    fn walk(cmd: &clap::Command, prefix: &str, out: &mut Vec<String>) {
+        for s in cmd.get_subcommands() {
+            let path = if prefix.is_empty() { s.get_name().to_string() } else { format!("{prefix} {}", s.get_name()) };
+            walk(s, &path, out);
+            out.push(path);
+        }
+    }
+    let mut out = Vec::new();
+    walk(&naps_cli::command(), "", &mut out);
+    out
 }
 
 /// Whether `word` is a placeholder of a synopsis (`N`, `OUT.json`, `K/N`, `DIR…`, `<command>`).
@@ -85,7 +95,13 @@ fn sample(sub: &str, flag: Option<&str>, word: &str) -> Option<&'static str> {
         (Some("--mission"), _) => "0",
         (Some("--scorers" | "--scorer"), _) => "naps",
         (Some("--config" | "--check"), _) => "my.toml",
+        (Some("--svg"), _) if sub == "mrclam" => "1",
         (Some("--svg"), _) => "out/doc.svg",
+        (Some("--seeds"), _) => "2",
+        (Some("--json"), _) => "out/doc.json",
+        (Some("--map-sigma"), _) => "0.1",
+        (Some("--start-sigma"), _) => "1",
+        (Some("--flight-cache"), _) => "out/flights",
         (Some("--trace"), _) => "out/trace.json",
         (Some("--html"), _) => "out/replay.html",
         (Some("--mean"), _) => "12,2",
@@ -134,7 +150,10 @@ fn shell_variables(word: &str) -> Result<String, String> {
 /// `<command>`), and whether a placeholder was replaced.
 fn concrete(c: &DocCommand) -> Result<(Vec<Vec<String>>, bool), String> {
     if c.args.first().is_some_and(|w| w == "<command>") {
-        let lists = subcommands().into_iter().map(|s| [vec![s], c.args[1..].to_vec()].concat()).collect();
+        let lists = subcommands()
+            .into_iter()
+            .map(|s| [s.split(' ').map(String::from).collect::<Vec<_>>(), c.args[1..].to_vec()].concat())
+            .collect();
         return Ok((lists, true));
     }
     let sub = c.args.first().cloned().unwrap_or_default();
@@ -204,8 +223,9 @@ fn every_documented_naps_command_parses() {
         };
         for args in lists {
             if let Err(e) = parses(&args) {
-                // A bare mention in prose (`naps sweep` keeps …) names a subcommand.
-                let mention = !c.synopsis && args.len() == 1 && subs.contains(&args[0]);
+                // A bare mention in prose (`naps sweep` keeps …, `naps mrclam run`
+                // flies …) names a subcommand.
+                let mention = !c.synopsis && subs.contains(&args.join(" "));
                 if !mention {
                     failures.push(format!("{}: `{}` → naps {}: {e}", c.origin, c.text, args.join(" ")));
                 }

@@ -178,3 +178,54 @@ fn the_calibrated_table_masks_blind_bearings_and_pools_small_cells() {
     assert_eq!(chain.after_detection, 1.0);
     assert!((chain.after_miss - dm / dd).abs() < 1e-12);
 }
+
+#[test]
+fn success_without_the_known_association_ekf_is_absent_not_zero() {
+    // Success is judged against `known`'s end pose: a run without `known`
+    // has no success, and the table says so instead of printing 0 %.
+    let without = RealDataOptions { estimators: vec![RealEstimator::Pos, RealEstimator::Naps], ..options() };
+    let report = realdata::run(&data(), &profile(), &without, pd()).unwrap();
+    assert!(!report.rows.is_empty());
+    assert!(report.rows.iter().all(|r| r.score.success.is_none()));
+    assert!(report.summaries.iter().all(|s| s.success.n == 0));
+    assert!(report.paired.iter().all(|p| p.success.n() == 0));
+    let table = report.table();
+    assert!(table.contains("success — (needs known)"), "{table}");
+    // With `known` every run has one.
+    let with = realdata::run(&data(), &profile(), &options(), pd()).unwrap();
+    assert!(with.rows.iter().all(|r| r.score.success.is_some()));
+}
+
+#[test]
+fn the_reliability_diagram_counts_every_opportunity_once_per_model() {
+    use naps_experiment::realdata::reliability::{BINS, Occluded, reliability};
+    let keep = reliability(&data(), &profile(), None, Occluded::Keep).unwrap();
+    let drop = reliability(&data(), &profile(), None, Occluded::Drop).unwrap();
+    assert!(keep.opportunities > 500, "{}", keep.opportunities);
+    assert_eq!(drop.occluded, 0);
+    assert_eq!(drop.opportunities + keep.occluded, keep.opportunities);
+    assert!(drop.detected <= keep.detected);
+    for r in [&keep, &drop] {
+        assert_eq!(r.models.len(), 3);
+        for m in &r.models {
+            assert_eq!(m.bins.len(), BINS);
+            let n: u64 = m.bins.iter().map(|b| b.observed.n).sum();
+            let k: u64 = m.bins.iter().map(|b| b.observed.successes).sum();
+            assert_eq!((n, k), (r.opportunities, r.detected), "{}", m.model);
+            for (i, b) in m.bins.iter().enumerate().filter(|(_, b)| b.observed.n > 0) {
+                let (lo, hi) = (i as f64 / BINS as f64, (i + 1) as f64 / BINS as f64);
+                assert!(b.predicted >= lo - 1e-12 && b.predicted <= hi + 1e-12, "{} bin {i}: {}", m.model, b.predicted);
+            }
+            // Brier of a prediction in [0, 1] against 0/1 lies in [0, 1];
+            // a constant prediction p has Brier p² + (1 − 2p)·rate.
+            assert!((0.0..=1.0).contains(&m.brier));
+        }
+        let scalar = &r.models[0];
+        let rate = r.detected as f64 / r.opportunities as f64;
+        let p = scalar.mean_predicted;
+        let only: Vec<_> = scalar.bins.iter().filter(|b| b.observed.n > 0).collect();
+        if only.len() == 1 {
+            assert!((scalar.brier - (p * p + (1.0 - 2.0 * p) * rate)).abs() < 1e-9);
+        }
+    }
+}

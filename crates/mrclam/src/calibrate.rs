@@ -73,13 +73,54 @@ fn check_edges(what: &str, e: &[f64]) -> Result<(), MrclamError> {
     Ok(())
 }
 
-/// One landmark opportunity in one clock frame.
-#[derive(Clone, Copy)]
-struct Seen {
-    range: f64,
-    bearing: f64,
-    occluded: bool,
-    detected: bool,
+/// One tube in one frame as the true pose sees it: a detection opportunity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Seen {
+    /// The tube's subject.
+    pub subject: u32,
+    /// Range from the true pose, metres.
+    pub range: f64,
+    /// Bearing from the true pose, radians.
+    pub bearing: f64,
+    /// Another tube or robot nearer on the line of sight, within
+    /// [`CalibrateOptions::occluder_radius`] of it.
+    pub occluded: bool,
+    /// The frame holds a detection labelled with this tube.
+    pub detected: bool,
+}
+
+/// Every tube of `dataset` seen from `pose` at `time` by `robot`, with the
+/// tubes whose labelled detections the frame holds marked `detected` (the
+/// calibration's opportunities; the same rule for [`calibrate`] and for any
+/// check of a model against the data).
+pub fn seen_from(
+    dataset: &Dataset,
+    robot: u32,
+    pose: &Pose2,
+    time: f64,
+    detected: &[u32],
+    options: &CalibrateOptions,
+) -> Vec<Seen> {
+    let gap = options.max_groundtruth_gap;
+    let landmarks = dataset.landmarks.iter().map(|l| (l.subject, Vec2::new(l.x, l.y)));
+    let others: Vec<Vec2> = dataset
+        .robots
+        .iter()
+        .filter(|r| r.id != robot)
+        .filter_map(|r| r.groundtruth.pose_at(time, gap))
+        .map(|o| o.position())
+        .collect();
+    let occluders: Vec<(f64, f64)> =
+        landmarks.clone().map(|l| l.1).chain(others).map(|m| observe(pose, &m)).map(|z| (z.range, z.bearing)).collect();
+    landmarks
+        .map(|(subject, m)| {
+            let z = observe(pose, &m);
+            let occluded = occluders.iter().any(|(r, b)| {
+                *r < z.range - 1e-9 && wrap_angle(b - z.bearing).abs() < (options.occluder_radius / r.max(1e-6)).atan()
+            });
+            Seen { subject, range: z.range, bearing: z.bearing, occluded, detected: detected.contains(&subject) }
+        })
+        .collect()
 }
 
 /// One robot's frames: logged flag and the opportunities (None: no ground truth).
@@ -215,33 +256,7 @@ pub fn calibrate(dataset: &Dataset, options: &CalibrateOptions) -> Result<Sensor
                     }
                 }
             }
-            let others: Vec<Pose2> = dataset
-                .robots
-                .iter()
-                .filter(|r| r.id != id)
-                .filter_map(|r| r.groundtruth.pose_at(frame.time, gap))
-                .collect();
-            let occluders: Vec<(f64, f64)> = landmarks
-                .iter()
-                .map(|l| observe(&pose, &l.1))
-                .chain(others.iter().map(|o| observe(&pose, &o.position())))
-                .map(|z| (z.range, z.bearing))
-                .collect();
-            let mut seen = Vec::with_capacity(landmarks.len());
-            for (s, m) in &landmarks {
-                let z = observe(&pose, m);
-                let occluded = occluders.iter().any(|(r, b)| {
-                    *r < z.range - 1e-9
-                        && wrap_angle(b - z.bearing).abs() < (options.occluder_radius / r.max(1e-6)).atan()
-                });
-                seen.push(Seen {
-                    range: z.range,
-                    bearing: z.bearing,
-                    occluded,
-                    detected: detected_subjects.contains(s),
-                });
-            }
-            rf.seen.push(Some(seen));
+            rf.seen.push(Some(seen_from(dataset, id, &pose, frame.time, &detected_subjects, options)));
         }
         rp.noise = noise_stats(&own);
         profiles.push(rp);

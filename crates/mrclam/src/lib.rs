@@ -85,7 +85,7 @@ pub mod frames;
 pub mod profile;
 pub mod read;
 
-pub use calibrate::{CalibrateOptions, calibrate};
+pub use calibrate::{CalibrateOptions, Seen, calibrate, seen_from};
 pub use dataset::{Dataset, RobotLog, Subject, Trajectory};
 pub use error::MrclamError;
 pub use frames::{

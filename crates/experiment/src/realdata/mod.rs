@@ -37,6 +37,7 @@
 pub mod fly;
 pub mod pd;
 pub mod picture;
+pub mod reliability;
 pub mod report;
 pub mod score;
 pub mod setup;

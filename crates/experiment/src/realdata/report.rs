@@ -180,8 +180,10 @@ impl Report {
             for r in &mine {
                 s.final_.add(&r.score.final_);
                 s.online.add(&r.score.online);
-                s.success.n += 1;
-                s.success.successes += u64::from(r.score.success);
+                if let Some(ok) = r.score.success {
+                    s.success.n += 1;
+                    s.success.successes += u64::from(ok);
+                }
                 s.success_gt.n += 1;
                 s.success_gt.successes += u64::from(r.score.success_gt);
                 s.extinct += u64::from(r.score.extinct);
@@ -207,7 +209,9 @@ impl Report {
             let mut divergence = Vec::new();
             for r in rows.iter().filter(|r| r.estimator == a) {
                 let Some(rb) = by_run.get(&(r.run, b)) else { continue };
-                success.record(r.score.success, rb.score.success);
+                if let (Some(a), Some(b)) = (r.score.success, rb.score.success) {
+                    success.record(a, b);
+                }
                 let (fa, fb) = (&r.score.final_, &rb.score.final_);
                 if let (Some(pa), Some(pb), Some(ca), Some(cb)) =
                     (fa.precision(), fb.precision(), fa.cluster_precision(), fb.cluster_precision())
@@ -278,10 +282,16 @@ impl Report {
             "p90"
         );
         for m in &self.summaries {
-            let (lo, hi) = m.success.wilson(Z95);
+            // Success is judged against `known`: without it, no number.
+            let success = if m.success.n == 0 {
+                format!("{:>5} {:>11}", "—", "")
+            } else {
+                let (lo, hi) = m.success.wilson(Z95);
+                format!("{:>5.1} [{:>4.1},{:>4.1}]", 100.0 * m.success.rate(), 100.0 * lo, 100.0 * hi)
+            };
             let _ = writeln!(
                 s,
-                "{:<8} {:>5} {:>7} {:>7} {:>8} {:>7} {:>7} {:>5.1} [{:>4.1},{:>4.1}] {:>7.1} {:>7} {:>7} {:>6}",
+                "{:<8} {:>5} {:>7} {:>7} {:>8} {:>7} {:>7} {} {:>7.1} {:>7} {:>7} {:>6}",
                 m.estimator.name(),
                 m.runs,
                 pct(m.final_.precision()),
@@ -289,9 +299,7 @@ impl Report {
                 pct(m.final_.cluster_precision()),
                 pct(m.online.precision()),
                 pct(m.final_.clutter_rate()),
-                100.0 * m.success.rate(),
-                100.0 * lo,
-                100.0 * hi,
+                success,
                 100.0 * m.success_gt.rate(),
                 num(m.ate_median),
                 num(m.ate_ratio_median),
@@ -314,17 +322,24 @@ impl Report {
             );
         }
         for p in &self.paired {
-            let (lo, hi) = p.success.interval(Z95);
+            let success = if p.success.n() == 0 {
+                "success — (needs known)".to_string()
+            } else {
+                let (lo, hi) = p.success.interval(Z95);
+                format!(
+                    "success {:+.1} points [{:+.1}, {:+.1}], McNemar p = {:.3} (n {})",
+                    100.0 * p.success.difference(),
+                    100.0 * lo,
+                    100.0 * hi,
+                    p.success.mcnemar_p_value(),
+                    p.success.n()
+                )
+            };
             let _ = writeln!(
                 s,
-                "{} − {}: success {:+.1} points [{:+.1}, {:+.1}], McNemar p = {:.3} (n {}); final tube precision {:+.1} ± {:.1}, cluster {:+.1} ± {:.1} points (1.96 SE over {} segments); ML associations first differ after {} s (median)",
+                "{} − {}: {success}; final tube precision {:+.1} ± {:.1}, cluster {:+.1} ± {:.1} points (1.96 SE over {} segments); ML associations first differ after {} s (median)",
                 p.a.name(),
                 p.b.name(),
-                100.0 * p.success.difference(),
-                100.0 * lo,
-                100.0 * hi,
-                p.success.mcnemar_p_value(),
-                p.success.n(),
                 100.0 * p.precision_difference,
                 100.0 * Z95 * p.precision_se,
                 100.0 * p.cluster_difference,

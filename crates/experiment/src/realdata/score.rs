@@ -90,8 +90,8 @@ pub struct RunScore {
     pub online: Counts,
     /// ATE, metres (`None`: no frame with ground truth after `ATE_FROM`).
     pub ate: Option<f64>,
-    /// Success against the known-association EKF.
-    pub success: bool,
+    /// Success against the known-association EKF (`None` when `known` was not flown).
+    pub success: Option<bool>,
     /// Success against the raw ground truth.
     pub success_gt: bool,
     /// Whether the estimator died.
@@ -187,10 +187,10 @@ pub fn score(
     let window = count(field, draw, &flown.final_, truth, from, &times, t_end - SUCCESS_WINDOW);
     let precise = window.matched > 0 && window.precision().is_some_and(|p| p >= SUCCESS_PRECISION);
     let known_end = known.and_then(|k| k.poses.last().copied().flatten());
-    let success = match (end, known_end) {
+    let success = known.map(|_| match (end, known_end) {
         (Some(e), Some(k)) => close(&e, &k) && precise,
         _ => false,
-    };
+    });
     let success_gt = match (end, gt(t_end)) {
         (Some(e), Some(g)) => (e.position() - g.position()).norm() <= SUCCESS_POSITION,
         _ => false,
