@@ -173,6 +173,9 @@ impl SlamState {
     }
 }
 
+/// The `2k` columns of one factor.
+type Columns<'a, const K2: usize> = [&'a [f64]; K2];
+
 /// The factors of the update's rank-2k correction, column-major `n × 2k`:
 /// `M = PHᵀ`, the gain `K` and `E = M − K·S`.
 struct Factors<'a> {
@@ -186,7 +189,7 @@ impl Factors<'_> {
     /// `P ← P − K Mᵀ − E Kᵀ` for `2k = K2` (see [`SlamState::update`]).
     fn subtract_from<const K2: usize>(&self, cov: &mut faer::Mat<f64>) {
         let n = self.n;
-        let (m, k, e): ([&[f64]; K2], [&[f64]; K2], [&[f64]; K2]) = (
+        let (m, k, e): (Columns<'_, K2>, Columns<'_, K2>, Columns<'_, K2>) = (
             std::array::from_fn(|c| &self.m[c * n..(c + 1) * n]),
             std::array::from_fn(|c| &self.k[c * n..(c + 1) * n]),
             std::array::from_fn(|c| &self.e[c * n..(c + 1) * n]),

@@ -398,6 +398,9 @@ impl MonteCarlo {
 /// Sets `hit[i]` to 1 where `(px[i], py[i]) − a` lies in the sector of
 /// range² `r2max` and `cos²α = c2` (`convex`: `α ≤ π/2`): the operations of
 /// [`Sector::contains_local`], branch-free over a fixed-size block.
+// `!(r2 > r2max)` on purpose: the very comparison of `Sector::contains_local`
+// (NaN included), so the counts stay bit for bit.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 #[inline]
 fn mark_in_sector(
     hit: &mut [u64; BLOCK],
