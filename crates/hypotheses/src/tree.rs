@@ -3,7 +3,9 @@
 mod bounds;
 mod explain;
 mod kbest;
+mod lazy;
 mod ni;
+mod prune;
 
 pub use explain::{ExplainError, FeatureEvidence};
 
@@ -11,10 +13,9 @@ use crate::TreeError;
 use crate::config::{Children, MatchCount, MatchReward, NiMethod, NiState, TreeConfig, Unmatched};
 use crate::diagnostics::{Diagnostics, StepReport};
 use crate::hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms};
-use bounds::{ChildFrame, Gate, ParentBounds, bhattacharyya_surely_below};
+use bounds::{ChildFrame, Gate, ParentBounds};
 use naps_ekf::{JointInnovation, Pairing, PredictedMeasurement, SlamState};
-use naps_geometry::gaussian::{bhattacharyya_with_log_dets, log_det_spd};
-use naps_geometry::{Footprint, Gaussian2, GeometryError, Mat3, Pose2, RangeBearing, chi2_quantile, pose_difference};
+use naps_geometry::{Footprint, Gaussian2, Mat3, Pose2, RangeBearing, chi2_quantile};
 use naps_negative_info::grid::ScanGrid;
 use naps_negative_info::visibility::{TwoStateVisibility, VisibilityFilter, VisibilityModel};
 use ni::NiChild;
@@ -102,7 +103,12 @@ struct ChildPlan {
     assignment: Box<[Option<usize>]>,
     ji: Option<JointInnovation>,
     terms: ScoreTerms,
+    /// The ranking score; while `pending`, its bound with `C_neg = 0`.
     rank: f64,
+    /// While `pending`: a lower bound of the rank (every NI term at its floor).
+    lower: f64,
+    /// The NI term is not computed yet (`tree/lazy.rs`).
+    pending: bool,
     robot: Pose2,
     robot_cov: Mat3,
     /// Unmatched features predicted in view (their visibility filter sees y = 0).
@@ -110,8 +116,6 @@ struct ChildPlan {
     /// Grid method: the new NI term of each existing feature.
     grid_terms: Vec<f64>,
 }
-
-const BC_COVARIANCE: &str = "robot covariance (Bhattacharyya test)";
 
 /// The multi-hypothesis tree (see the crate docs).
 #[derive(Debug, Clone)]
@@ -124,6 +128,9 @@ pub struct HypothesisTree {
     ni_gate: f64,
     filter: VisibilityModel,
     diagnostics: Diagnostics,
+    /// Compute every child's NI term at once (the reference the lazy
+    /// pruning is tested against: [`HypothesisTree::eager_negative_information`]).
+    eager_ni: bool,
 }
 
 impl HypothesisTree {
@@ -186,7 +193,17 @@ impl HypothesisTree {
             ni_gate,
             filter,
             diagnostics: Diagnostics::default(),
+            eager_ni: false,
         })
+    }
+
+    /// The same tree, computing every child's NI term before the pruning
+    /// instead of only those that can survive it (same results, slower; for
+    /// the test that proves it: `tests/lazy_ni.rs`).
+    #[doc(hidden)]
+    pub fn eager_negative_information(mut self) -> Self {
+        self.eager_ni = true;
+        self
     }
 
     /// The configuration.
@@ -266,13 +283,15 @@ impl HypothesisTree {
         // plans are large, and growing the vector moves them all).
         let mut plans = Vec::with_capacity(parents.len() * (1 + 2 * scan.measurements.len()));
         let groups = scan.sweep_groups();
+        let mut bounds = Vec::with_capacity(parents.len());
         for (pi, parent) in parents.iter().enumerate() {
-            self.branch(pi, parent, scan, &groups, &mut plans, &mut diag)?;
+            bounds.push(self.branch(pi, parent, scan, &groups, &mut plans, &mut diag)?);
         }
-        diag.children = plans.len() as u64;
-        let children = plans.len();
-        // 4. Prune.
-        let kept = self.prune(plans, &mut diag);
+        // 4. Prune (a child whose NI term was deferred is scored only if the pruning reaches it).
+        let footprint = scan.footprint.unwrap_or_else(|| Footprint::single(self.config.sector));
+        let late = prune::Deferred { parents: &parents, bounds: &bounds, footprint: &footprint };
+        let kept = self.prune(plans, &late, &mut diag);
+        let children = diag.children as usize;
         // Materialise the survivors in rank order; a parent's last surviving
         // child takes the parent instead of a copy.
         let mut remaining = vec![0usize; parents.len()];
@@ -305,7 +324,8 @@ impl HypothesisTree {
         Ok(StepReport { step, children, survivors: self.hypotheses.len(), diagnostics: diag })
     }
 
-    /// Every gated joint assignment of `scan` under `parent` becomes a plan.
+    /// Every gated joint assignment of `scan` under `parent` becomes a plan;
+    /// returns the parent's NI prefilter data.
     fn branch(
         &mut self,
         pi: usize,
@@ -314,7 +334,7 @@ impl HypothesisTree {
         groups: &[(usize, Vec<usize>)],
         plans: &mut Vec<ChildPlan>,
         diag: &mut Diagnostics,
-    ) -> Result<(), TreeError> {
+    ) -> Result<Option<ParentBounds>, TreeError> {
         let cfg = &self.config;
         let m = scan.measurements.len();
         // Hypothesiser: individually compatible features of each measurement,
@@ -419,6 +439,7 @@ impl HypothesisTree {
         }
         let bounds = self.parent_bounds(parent);
         let footprint = scan.footprint.unwrap_or_else(|| Footprint::single(self.config.sector));
+        let ni_floor = self.ni_floor(parent);
         for assignment in assignments {
             let mut pairings = Vec::new();
             let mut predicted = Vec::new();
@@ -449,12 +470,12 @@ impl HypothesisTree {
                     }
                 }
             };
-            match self.plan_child(pi, parent, assignment, ji, bounds.as_ref(), &footprint) {
+            match self.plan_child(pi, parent, assignment, ji, bounds.as_ref(), &footprint, ni_floor) {
                 Some(plan) => plans.push(plan),
                 None => diag.non_finite_scores += 1,
             }
         }
-        Ok(())
+        Ok(bounds)
     }
 
     /// Whether a match of feature `f` of `parent` earns the reward `λ` (`N_f` counts it).
@@ -474,7 +495,10 @@ impl HypothesisTree {
         counted && (cfg.match_reward == MatchReward::PerMatch || first)
     }
 
-    /// Scores one joint assignment without building the child.
+    /// Scores one joint assignment without building the child. With
+    /// `ni_floor` (a lower bound of the child's `C_neg`, `tree/lazy.rs`) the
+    /// NI term is left pending when both bounds of the rank are finite.
+    #[allow(clippy::too_many_arguments)]
     fn plan_child(
         &self,
         pi: usize,
@@ -483,6 +507,7 @@ impl HypothesisTree {
         ji: Option<JointInnovation>,
         bounds: Option<&ParentBounds>,
         footprint: &Footprint,
+        ni_floor: Option<f64>,
     ) -> Option<ChildPlan> {
         let cfg = &self.config;
         let d = ji.as_ref().map_or(0.0, |j| cfg.distance.apply(j.mahalanobis_sq()));
@@ -500,13 +525,32 @@ impl HypothesisTree {
         };
         let mut unseen_in_view = Vec::new();
         let mut grid_terms = Vec::new();
-        let negative = if cfg.scorer.uses_negative_information() {
-            let frame = match (cfg.negative_info.evaluate_on, &ji) {
-                (NiState::Posterior, Some(j)) => {
-                    ChildFrame::new(&robot, &robot_cov, j.mahalanobis_sq().max(0.0).sqrt())
-                }
-                _ => ChildFrame::new(&parent.state.robot(), &parent.state.robot_cov(), 0.0),
+        if let Some(floor) = ni_floor {
+            let bound = |negative: f64| {
+                let terms = ScoreTerms { mahalanobis: d, matches, negative };
+                cfg.scorer.rank(&parent.total.plus(&terms), &terms, cfg.match_weight)
             };
+            let (rank, lower) = (bound(0.0), bound(floor));
+            // Both finite: so is the rank with any C_neg in [floor, 0].
+            if rank.is_finite() && lower.is_finite() && d.is_finite() {
+                let terms = ScoreTerms { mahalanobis: d, matches, negative: 0.0 };
+                return Some(ChildPlan {
+                    parent: pi,
+                    assignment,
+                    ji,
+                    terms,
+                    rank,
+                    lower,
+                    pending: true,
+                    robot,
+                    robot_cov,
+                    unseen_in_view,
+                    grid_terms,
+                });
+            }
+        }
+        let negative = if cfg.scorer.uses_negative_information() {
+            let frame = self.child_frame(parent, ji.as_ref(), &robot, &robot_cov);
             let mut ctx =
                 NiChild { parent, view: view.as_mut(), assignment: &assignment, robot: &robot, frame, footprint };
             self.negative_information(&mut ctx, bounds, &mut unseen_in_view, &mut grid_terms)?
@@ -520,73 +564,27 @@ impl HypothesisTree {
         if !(rank.is_finite() && d.is_finite() && negative.is_finite()) {
             return None;
         }
-        Some(ChildPlan { parent: pi, assignment, ji, terms, rank, robot, robot_cov, unseen_in_view, grid_terms })
+        Some(ChildPlan {
+            parent: pi,
+            assignment,
+            ji,
+            terms,
+            rank,
+            lower: rank,
+            pending: false,
+            robot,
+            robot_cov,
+            unseen_in_view,
+            grid_terms,
+        })
     }
 
-    /// Minimum score, rank, Bhattacharyya against higher-ranked survivors, cap.
-    fn prune(&self, mut plans: Vec<ChildPlan>, diag: &mut Diagnostics) -> Vec<ChildPlan> {
-        // The best child is never pruned by the minimum score (the first of
-        // equal bests, as the stable ranking below would keep it).
-        let best = plans.iter().enumerate().fold(None, |b: Option<(usize, f64)>, (i, p)| match b {
-            Some((_, r)) if r >= p.rank => b,
-            _ => Some((i, p.rank)),
-        });
-        let before = plans.len();
-        let mut index = 0usize;
-        plans.retain(|p| {
-            let keep = p.rank >= self.config.min_score || best.is_some_and(|(i, _)| i == index);
-            index += 1;
-            keep
-        });
-        diag.min_score_prunes += (before - plans.len()) as u64;
-        // Stable: ties keep the generation order (parent rank, then assignment
-        // order). Sort the ranks, not the (large) plans.
-        let mut order: Vec<(f64, usize)> = plans.iter().enumerate().map(|(i, p)| (p.rank, i)).collect();
-        order.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let n_plans = plans.len();
-        let mut slots: Vec<Option<ChildPlan>> = plans.into_iter().map(Some).collect();
-        let plans = order.into_iter().filter_map(|(_, i)| slots[i].take());
-        let cap = self.config.max_hypotheses;
-        let threshold = self.config.bhattacharyya_threshold;
-        // BC ≤ exp(−⅛·ΔᵀΣ̄⁻¹Δ) (the determinant term of D_B is ≥ 0), so a
-        // pair whose Mahalanobis term exceeds 8·ln(1/χ_B) cannot be similar.
-        let far = 8.0 * (1.0 / threshold).ln() * (1.0 + 1e-9);
-        let mut kept: Vec<(ChildPlan, Result<f64, GeometryError>)> = Vec::with_capacity(cap.min(n_plans));
-        let mut iter = plans;
-        for plan in iter.by_ref() {
-            let mut similar = false;
-            let mut own_log_det = None;
-            for (k, k_log_det) in &kept {
-                let diff = pose_difference(&plan.robot, &k.robot);
-                if bhattacharyya_surely_below(&diff, &plan.robot_cov, &k.robot_cov, far) {
-                    continue;
-                }
-                let ld = own_log_det.get_or_insert_with(|| log_det_spd(&plan.robot_cov, BC_COVARIANCE));
-                let bc = match (&*ld, k_log_det) {
-                    (Ok(a), Ok(b)) => bhattacharyya_with_log_dets(&diff, &plan.robot_cov, *a, &k.robot_cov, *b),
-                    (Err(e), _) | (_, Err(e)) => Err(e.clone()),
-                };
-                match bc {
-                    Ok(bc) if bc > threshold => {
-                        similar = true;
-                        break;
-                    }
-                    Ok(_) => {}
-                    Err(_) => diag.bhattacharyya_failures += 1,
-                }
-            }
-            if similar {
-                diag.bhattacharyya_prunes += 1;
-                continue;
-            }
-            let ld = own_log_det.unwrap_or_else(|| log_det_spd(&plan.robot_cov, BC_COVARIANCE));
-            kept.push((plan, ld));
-            if kept.len() == cap {
-                break;
-            }
+    /// The robot frame a child's NI term is evaluated in (posterior or prior).
+    fn child_frame(&self, parent: &Hypothesis, ji: Option<&JointInnovation>, robot: &Pose2, cov: &Mat3) -> ChildFrame {
+        match (self.config.negative_info.evaluate_on, ji) {
+            (NiState::Posterior, Some(j)) => ChildFrame::new(robot, cov, j.mahalanobis_sq().max(0.0).sqrt()),
+            _ => ChildFrame::new(&parent.state.robot(), &parent.state.robot_cov(), 0.0),
         }
-        diag.cap_prunes += iter.count() as u64;
-        kept.into_iter().map(|(p, _)| p).collect()
     }
 
     /// Builds a surviving child from (a copy of) its parent.
