@@ -273,9 +273,12 @@ impl HypothesisTree {
         let mut diag = Diagnostics::default();
         let step = self.step + 1;
         // 1. Predict, in place (inputs are checked, so this cannot fail).
+        // On an error below, the tree keeps the predicted hypotheses (never
+        // an empty tree) and the step does not count.
         let mut parents = std::mem::take(&mut self.hypotheses);
-        for p in &mut parents {
-            p.state.predict(control, odometry_cov)?;
+        if let Err(e) = parents.iter_mut().try_for_each(|p| p.state.predict(control, odometry_cov)) {
+            self.hypotheses = parents;
+            return Err(e.into());
         }
         // If every survivor failed to materialise, the tree keeps the predicted ML.
         let fallback = parents[0].clone();
@@ -284,8 +287,14 @@ impl HypothesisTree {
         let mut plans = Vec::with_capacity(parents.len() * (1 + 2 * scan.measurements.len()));
         let groups = scan.sweep_groups();
         let mut bounds = Vec::with_capacity(parents.len());
-        for (pi, parent) in parents.iter().enumerate() {
-            bounds.push(self.branch(pi, parent, scan, &groups, &mut plans, &mut diag)?);
+        for pi in 0..parents.len() {
+            match self.branch(pi, &parents[pi], scan, &groups, &mut plans, &mut diag) {
+                Ok(b) => bounds.push(b),
+                Err(e) => {
+                    self.hypotheses = parents;
+                    return Err(e);
+                }
+            }
         }
         // 4. Prune (a child whose NI term was deferred is scored only if the pruning reaches it).
         let footprint = scan.footprint.unwrap_or_else(|| Footprint::single(self.config.sector));
