@@ -374,21 +374,19 @@ pub fn run(
                 let from_known = known
                     .map(|k| score::nearest_tube(&field, &input, &truth, segment, &noise, &k.poses))
                     .unwrap_or_default();
+                let run = score::RunData {
+                    dataset,
+                    field: &field,
+                    input: &input,
+                    truth: &truth,
+                    segment,
+                    draw: &draw,
+                    max_gap: options.max_groundtruth_gap,
+                };
                 let picture = match drawn.and_then(|d| flown.iter().find(|(e, _, _)| *e == d)) {
                     Some((e, f, _)) if k == 0 && s < options.pictures => Some((
                         format!("robot{robot}-segment{s:02}-{}.svg", e.name()),
-                        picture::run_svg(
-                            dataset,
-                            &field,
-                            &input,
-                            &truth,
-                            segment,
-                            &draw,
-                            f,
-                            e.name(),
-                            known,
-                            options.max_groundtruth_gap,
-                        ),
+                        picture::run_svg(&run, f, e.name(), known),
                     )),
                     _ => None,
                 };
@@ -402,17 +400,7 @@ pub fn run(
                         start_time: segment.start_time(&input),
                         frames: segment.end_frame - segment.start_frame,
                         estimator: *e,
-                        score: score::score(
-                            dataset,
-                            &field,
-                            &input,
-                            &truth,
-                            segment,
-                            &draw,
-                            f,
-                            known,
-                            options.max_groundtruth_gap,
-                        ),
+                        score: score::score(&run, f, known),
                         hypotheses: f.hypotheses,
                         online: f.online.clone(),
                         times: segment.frames(&input).iter().map(|fr| fr.time - segment.start_time(&input)).collect(),

@@ -3,10 +3,10 @@
 //! true pose, coloured by what the estimator's final ML history made of it.
 
 use super::fly::{Assigned, Flown};
-use super::setup::{Draw, Field, Segment, Truth};
+use super::score::RunData;
+use super::setup::{Draw, Truth};
 use crate::svg::{Canvas, LegendEntry, Margins, Marker, Style};
 use naps_geometry::Pose2;
-use naps_mrclam::{Dataset, EstimatorInput};
 
 /// What a detection was to the estimator.
 fn colour(a: Assigned, t: Truth, draw: &Draw) -> Option<&'static str> {
@@ -20,20 +20,9 @@ fn colour(a: Assigned, t: Truth, draw: &Draw) -> Option<&'static str> {
     }
 }
 
-/// The SVG of one run: `flown` (named `name`) and `known` on `segment`.
-#[allow(clippy::too_many_arguments)]
-pub fn run_svg(
-    dataset: &Dataset,
-    field: &Field,
-    input: &EstimatorInput,
-    truth: &[Vec<Truth>],
-    segment: &Segment,
-    draw: &Draw,
-    flown: &Flown,
-    name: &str,
-    known: Option<&Flown>,
-    max_gap: f64,
-) -> String {
+/// The SVG of one run: `flown` (named `name`) and `known` on the run's segment.
+pub fn run_svg(run: &RunData<'_>, flown: &Flown, name: &str, known: Option<&Flown>) -> String {
+    let RunData { dataset, field, input, truth, segment, draw, max_gap } = *run;
     let frames = segment.frames(input);
     let log = dataset.robot(input.robot);
     let gt: Vec<Option<Pose2>> =

@@ -146,19 +146,29 @@ fn count(
     c
 }
 
-/// Scores `flown` on `segment`; `known` is the known-association EKF's flight on the same draw.
-#[allow(clippy::too_many_arguments)]
-pub fn score(
-    dataset: &Dataset,
-    field: &Field,
-    input: &EstimatorInput,
-    truth: &[Vec<Truth>],
-    segment: &Segment,
-    draw: &Draw,
-    flown: &Flown,
-    known: Option<&Flown>,
-    max_gap: f64,
-) -> RunScore {
+/// One run's recorded side: what a flight is joined against by the scorer
+/// and the pictures (the segment of a robot's log, its truth, the draw).
+#[derive(Debug, Clone, Copy)]
+pub struct RunData<'a> {
+    /// The dataset (ground truth of the robots).
+    pub dataset: &'a Dataset,
+    /// The tubes and their clusters.
+    pub field: &'a Field,
+    /// What the estimators were given.
+    pub input: &'a EstimatorInput,
+    /// The labels of every frame's detections, under the ground truth.
+    pub truth: &'a [Vec<Truth>],
+    /// The segment flown.
+    pub segment: &'a Segment,
+    /// The a-priori map and start of the run.
+    pub draw: &'a Draw,
+    /// Ground truth is interpolated over gaps up to this many seconds.
+    pub max_gap: f64,
+}
+
+/// Scores `flown` on the run's segment; `known` is the known-association EKF's flight on the same draw.
+pub fn score(run: &RunData<'_>, flown: &Flown, known: Option<&Flown>) -> RunScore {
+    let RunData { dataset, field, input, truth, segment, draw, max_gap } = *run;
     let frames = segment.frames(input);
     let times: Vec<f64> = frames.iter().map(|f| f.time).collect();
     let t0 = input.frames[segment.start_frame].time;
