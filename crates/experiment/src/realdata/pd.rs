@@ -72,6 +72,15 @@ pub fn two_state(profile: &SensorProfile) -> Result<TwoStateVisibility, RealData
     TwoStateVisibility::from_markov(profile.burst.after_detect.p(), profile.burst.after_miss.p()).map_err(ni)
 }
 
+/// The factor `P(d∣d₋)/P(d)` the table is scaled by under `chain` (1 when
+/// the chain never detects): `P(d)` is the chain's stationary rate,
+/// `start · P(d∣d₋)`, on the same frames as the table.
+pub fn burst_scale(profile: &SensorProfile, chain: &TwoStateVisibility) -> f64 {
+    let p_dd = profile.burst.after_detect.p();
+    let stationary = chain.start * p_dd;
+    if stationary > 0.0 { p_dd / stationary } else { 1.0 }
+}
+
 /// The `naps_pd` tree configuration of `robot`: `naps` (the thesis' NAPS on
 /// this camera, from `prep`) with the detection model above; the Monte
 /// Carlo point set and gate are the configuration's (`negative_info.mc_*`).
@@ -83,11 +92,7 @@ pub fn model(prep: &Prepared, profile: &SensorProfile, robot: u32) -> Result<Tre
     let naps = &prep.tree_config(naps_hypotheses::Scorer::Naps);
     let c = &prep.config.negative_info;
     let chain = two_state(profile)?;
-    let p_dd = profile.burst.after_detect.p();
-    // The stationary detection rate of the chain is P(d) of the same frames.
-    let stationary = chain.start * p_dd;
-    let scale = if stationary > 0.0 { p_dd / stationary } else { 1.0 };
-    let t = table(profile, robot, scale)?;
+    let t = table(profile, robot, burst_scale(profile, &chain))?;
     let mc = match &naps.negative_info.method {
         NiMethod::PerScan(_) => MonteCarlo::new(c.mc_points, c.mc_seed, c.ellipse_probability).map_err(ni)?,
         NiMethod::Grid(_) => {

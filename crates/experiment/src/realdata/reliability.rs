@@ -147,9 +147,7 @@ pub fn reliability(
     let half = fov.bearing_min.abs().max(fov.bearing_max.abs());
     let v_ap = pooled_in_view(profile);
     let chain = pd::two_state(profile)?;
-    let p_dd = profile.burst.after_detect.p();
-    let stationary = chain.start * p_dd;
-    let scale = if stationary > 0.0 { p_dd / stationary } else { 1.0 };
+    let scale = pd::burst_scale(profile, &chain);
     let options = CalibrateOptions::default();
     let (mut scalar, mut table, mut two) = (Acc::default(), Acc::default(), Acc::default());
     let (mut opportunities, mut detected, mut occluded) = (0u64, 0u64, 0u64);
