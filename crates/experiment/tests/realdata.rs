@@ -229,3 +229,44 @@ fn the_reliability_diagram_counts_every_opportunity_once_per_model() {
         }
     }
 }
+
+#[test]
+fn a_switch_of_the_ml_lineage_is_seen_in_the_tree_and_never_in_one_filter() {
+    // ml_switched[i]: the ML's history before frame i is not the previous
+    // ML's. A single filter only appends to its one history; the tree, from
+    // an uncertain start among look-alike clusters, changes its mind.
+    let data = data();
+    let profile = profile();
+    let o = options();
+    let prep = Prepared::new(setup::config(&o.base, &profile, o.match_weight)).unwrap();
+    let field = Field::of(&data);
+    let (input, labels) = split(&data, 2, &FrameOptions::default()).unwrap();
+    let truth = setup::truths(&data, &field, &input, &labels, o.max_groundtruth_gap).unwrap();
+    let models = Models {
+        prep: &prep,
+        naps_pd: None,
+        profile: &profile,
+        set: DetectionSet::All,
+        children: o.children,
+        unmatched: o.unmatched,
+    };
+    let mut tree_switches = 0;
+    for segment in setup::segments(&data, &field, &input, &truth, &o) {
+        for r in 0..2 {
+            let seed = MissionSeed::new(1, r);
+            let draw = setup::draw(&field, &segment, &seed, &o, &setup::detected_tubes(&segment, &truth));
+            for e in [RealEstimator::Known, RealEstimator::Jcbb, RealEstimator::Pos] {
+                let f = fly::fly(e, &models, &input, &truth, &segment, &draw, &seed).unwrap();
+                assert_eq!(f.ml_switched.len(), f.poses.len(), "{e:?}");
+                assert!(!f.ml_switched.first().copied().unwrap_or(false), "{e:?}: no switch at the first frame");
+                let n = f.ml_switched.iter().filter(|s| **s).count();
+                if e == RealEstimator::Pos {
+                    tree_switches += n;
+                } else {
+                    assert_eq!(n, 0, "{e:?}");
+                }
+            }
+        }
+    }
+    assert!(tree_switches > 0, "the tree never switched lineage");
+}

@@ -39,6 +39,9 @@ pub struct Flown {
     pub extinct: bool,
     /// Hypotheses alive at the end (1 for a single filter).
     pub hypotheses: usize,
+    /// Per frame: the ML hypothesis' history of the earlier frames is not
+    /// the previous ML's (a switch to another lineage; never for one filter).
+    pub ml_switched: Vec<bool>,
 }
 
 /// The tree configuration of the calibrated-P_D estimator, when it runs.
@@ -129,13 +132,22 @@ fn fly_navigator(
     let n_map = draw.map.len();
     let frames = segment.frames(input);
     let first = segment.start_frame + 1;
-    let mut out = Flown { poses: Vec::new(), online: Vec::new(), final_: Vec::new(), extinct: false, hypotheses: 0 };
+    let mut out = Flown {
+        poses: Vec::new(),
+        online: Vec::new(),
+        final_: Vec::new(),
+        extinct: false,
+        hypotheses: 0,
+        ml_switched: Vec::new(),
+    };
+    let mut previous: Vec<(u32, Vec<Association>)> = Vec::new();
     let mut steps: Vec<(u32, Vec<usize>)> = Vec::with_capacity(frames.len());
     for (i, frame) in frames.iter().enumerate() {
         let keep = kept(&truth[first + i], models.set);
         let step = i as u32 + 1;
         if out.extinct {
             out.poses.push(None);
+            out.ml_switched.push(false);
             out.online.push(spread(frame.detections.len(), &keep, None, n_map));
             steps.push((step, keep));
             continue;
@@ -151,6 +163,11 @@ fn fly_navigator(
             Err(StepFailure::Error(e)) => return Err(RealDataError::Experiment(Box::new(e))),
         }
         out.poses.push((!out.extinct).then(|| nav.robot().0));
+        // The ML's history before this frame against the previous ML's.
+        let mut history = if out.extinct { Vec::new() } else { nav.ml_history() };
+        let earlier = history.iter().take_while(|(s, _)| *s < step).count();
+        out.ml_switched.push(!out.extinct && i > 0 && history[..earlier] != previous[..]);
+        previous = std::mem::take(&mut history);
         let assoc = if out.extinct { None } else { nav.associations_at(step) };
         out.online.push(spread(frame.detections.len(), &keep, assoc, n_map));
         steps.push((step, keep));
@@ -188,7 +205,14 @@ fn fly_known(
     let noise = models.prep.baseline(naps_baselines::Method::NearestNeighbour).noise;
     let frames = segment.frames(input);
     let first = segment.start_frame + 1;
-    let mut out = Flown { poses: Vec::new(), online: Vec::new(), final_: Vec::new(), extinct: false, hypotheses: 1 };
+    let mut out = Flown {
+        poses: Vec::new(),
+        online: Vec::new(),
+        final_: Vec::new(),
+        extinct: false,
+        hypotheses: 1,
+        ml_switched: Vec::new(),
+    };
     for (i, frame) in frames.iter().enumerate() {
         let q = odometry_cov(models.profile, held(frame));
         state.predict(&frame.increment, &q).map_err(ekf)?;
@@ -216,6 +240,7 @@ fn fly_known(
         out.poses.push(Some(state.robot()));
         out.online.push(assigned.clone());
         out.final_.push(assigned);
+        out.ml_switched.push(false);
     }
     Ok(out)
 }
@@ -223,12 +248,20 @@ fn fly_known(
 /// Dead reckoning: the odometry composed from the believed start.
 fn dead_reckoning(input: &EstimatorInput, segment: &Segment, draw: &Draw) -> Flown {
     let mut pose = draw.start;
-    let mut out = Flown { poses: Vec::new(), online: Vec::new(), final_: Vec::new(), extinct: false, hypotheses: 1 };
+    let mut out = Flown {
+        poses: Vec::new(),
+        online: Vec::new(),
+        final_: Vec::new(),
+        extinct: false,
+        hypotheses: 1,
+        ml_switched: Vec::new(),
+    };
     for frame in segment.frames(input) {
         pose = pose.compose(&frame.increment);
         out.poses.push(Some(pose));
         out.online.push(vec![Assigned::New; frame.detections.len()]);
         out.final_.push(vec![Assigned::New; frame.detections.len()]);
+        out.ml_switched.push(false);
     }
     out
 }

@@ -382,6 +382,7 @@ pub fn run(
                     segment,
                     draw: &draw,
                     max_gap: options.max_groundtruth_gap,
+                    fov: &profile.field_of_view,
                 };
                 let picture = match drawn.and_then(|d| flown.iter().find(|(e, _, _)| *e == d)) {
                     Some((e, f, _)) if k == 0 && s < options.pictures => Some((

@@ -22,7 +22,7 @@ fn colour(a: Assigned, t: Truth, draw: &Draw) -> Option<&'static str> {
 
 /// The SVG of one run: `flown` (named `name`) and `known` on the run's segment.
 pub fn run_svg(run: &RunData<'_>, flown: &Flown, name: &str, known: Option<&Flown>) -> String {
-    let RunData { dataset, field, input, truth, segment, draw, max_gap } = *run;
+    let RunData { dataset, field, input, truth, segment, draw, max_gap, .. } = *run;
     let frames = segment.frames(input);
     let log = dataset.robot(input.robot);
     let gt: Vec<Option<Pose2>> =

@@ -68,6 +68,8 @@ pub struct Summary {
     pub ate_ratio_median: Option<f64>,
     /// 90th percentile of that ratio.
     pub ate_ratio_p90: Option<f64>,
+    /// Frames with no tube in view from the truth, and in how many the ML switched lineage.
+    pub unseen_switches: Proportion,
 }
 
 /// `a − b` of two estimators on the same runs.
@@ -175,6 +177,7 @@ impl Report {
                 ate_median: None,
                 ate_ratio_median: None,
                 ate_ratio_p90: None,
+                unseen_switches: Proportion::default(),
             };
             let (mut ates, mut ratios) = (Vec::new(), Vec::new());
             for r in &mine {
@@ -187,6 +190,8 @@ impl Report {
                 s.success_gt.n += 1;
                 s.success_gt.successes += u64::from(r.score.success_gt);
                 s.extinct += u64::from(r.score.extinct);
+                s.unseen_switches.n += r.score.unseen_frames;
+                s.unseen_switches.successes += r.score.unseen_switches;
                 // A dead estimator's ATE is infinite: it counts in the median as the worst.
                 let ate = r.score.ate.unwrap_or(f64::INFINITY);
                 ates.push(ate);
@@ -319,6 +324,20 @@ impl Report {
                 "nearest tube from the known-association EKF's pose: tube {}%, cluster {}%",
                 pct(self.ceiling_known.precision()),
                 pct(self.ceiling_known.cluster_precision())
+            );
+        }
+        let switching: Vec<String> = self
+            .summaries
+            .iter()
+            .filter(|m| m.unseen_switches.n > 0 && m.runs > 0 && m.final_.matched > 0)
+            .map(|m| format!("{} {:.1}%", m.estimator.name(), 100.0 * m.unseen_switches.rate()))
+            .collect();
+        if let Some(n) = self.summaries.iter().map(|m| m.unseen_switches.n).find(|n| *n > 0) {
+            let _ = writeln!(
+                s,
+                "ML switches lineage in frames with no tube in view (from the truth; {} frames per estimator): {}",
+                n,
+                switching.join(", ")
             );
         }
         for p in &self.paired {

@@ -96,6 +96,10 @@ pub struct RunScore {
     pub success_gt: bool,
     /// Whether the estimator died.
     pub extinct: bool,
+    /// Frames with ground truth and no tube in the field of view from it.
+    pub unseen_frames: u64,
+    /// Of which frames where the ML hypothesis switched lineage ([`Flown::ml_switched`]).
+    pub unseen_switches: u64,
 }
 
 /// Counts of `assigned` (per frame, per detection) against `truth` from frame `from` on.
@@ -164,11 +168,13 @@ pub struct RunData<'a> {
     pub draw: &'a Draw,
     /// Ground truth is interpolated over gaps up to this many seconds.
     pub max_gap: f64,
+    /// The camera's field of view (for the frames with no tube in view).
+    pub fov: &'a naps_mrclam::profile::FieldOfView,
 }
 
 /// Scores `flown` on the run's segment; `known` is the known-association EKF's flight on the same draw.
 pub fn score(run: &RunData<'_>, flown: &Flown, known: Option<&Flown>) -> RunScore {
-    let RunData { dataset, field, input, truth, segment, draw, max_gap } = *run;
+    let RunData { dataset, field, input, truth, segment, draw, max_gap, fov } = *run;
     let frames = segment.frames(input);
     let times: Vec<f64> = frames.iter().map(|f| f.time).collect();
     let t0 = input.frames[segment.start_frame].time;
@@ -205,7 +211,20 @@ pub fn score(run: &RunData<'_>, flown: &Flown, known: Option<&Flown>) -> RunScor
         (Some(e), Some(g)) => (e.position() - g.position()).norm() <= SUCCESS_POSITION,
         _ => false,
     };
-    RunScore { final_, online, ate, success, success_gt, extinct: flown.extinct }
+    // Frames with no tube in view from the truth: there NI alone can move the ML.
+    let (mut unseen_frames, mut unseen_switches) = (0u64, 0u64);
+    for (i, &t) in times.iter().enumerate() {
+        let Some(p) = gt(t) else { continue };
+        let in_view = field.positions.iter().any(|m| {
+            let z = naps_geometry::sensor::observe(&p, m);
+            fov.contains(z.range, z.bearing)
+        });
+        if !in_view {
+            unseen_frames += 1;
+            unseen_switches += u64::from(flown.ml_switched.get(i).copied().unwrap_or(false));
+        }
+    }
+    RunScore { final_, online, ate, success, success_gt, extinct: flown.extinct, unseen_frames, unseen_switches }
 }
 
 /// The sensor's own ceiling on tube precision: each reliable tube detection
