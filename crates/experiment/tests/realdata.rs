@@ -50,6 +50,40 @@ fn json(threads: usize) -> String {
     serde_json::to_string(&report).unwrap()
 }
 
+/// Robot 2 of the excerpt, ready to fly: what `realdata::run` builds per robot.
+struct Robot2 {
+    data: Dataset,
+    profile: SensorProfile,
+    o: RealDataOptions,
+    prep: Prepared,
+    field: Field,
+    input: naps_mrclam::EstimatorInput,
+    truth: Vec<Vec<Truth>>,
+}
+
+fn robot2() -> Robot2 {
+    let (data, profile, o) = (data(), profile(), options());
+    let prep = Prepared::new(setup::config(&o.base, &profile, o.match_weight)).unwrap();
+    let field = Field::of(&data);
+    let (input, labels) = split(&data, 2, &FrameOptions::default()).unwrap();
+    let truth = setup::truths(&data, &field, &input, &labels, o.max_groundtruth_gap).unwrap();
+    Robot2 { data, profile, o, prep, field, input, truth }
+}
+
+impl Robot2 {
+    /// The models of the tree and baselines (no `naps_pd`), all detections given.
+    fn models(&self) -> Models<'_> {
+        Models {
+            prep: &self.prep,
+            naps_pd: None,
+            profile: &self.profile,
+            set: DetectionSet::All,
+            children: self.o.children,
+            unmatched: self.o.unmatched,
+        }
+    }
+}
+
 #[test]
 fn same_options_same_bytes_on_one_or_two_threads() {
     let one = json(1);
@@ -90,38 +124,26 @@ fn the_estimators_never_see_the_labels() {
     // Fly the tree with the true labels and with every label scrambled: with
     // all detections given, the flight (poses, associations) is the same —
     // only the scorer reads the labels.
-    let data = data();
-    let profile = profile();
-    let o = options();
-    let prep = Prepared::new(setup::config(&o.base, &profile, o.match_weight)).unwrap();
-    let field = Field::of(&data);
-    let (input, labels) = split(&data, 2, &FrameOptions::default()).unwrap();
-    let truth = setup::truths(&data, &field, &input, &labels, o.max_groundtruth_gap).unwrap();
+    let r = robot2();
+    let Robot2 { data, o, field, input, truth, .. } = &r;
     let scrambled: Vec<Vec<Truth>> = truth
         .iter()
         .map(|f| f.iter().enumerate().map(|(j, _)| if j % 2 == 0 { Truth::Robot } else { Truth::Tube(0) }).collect())
         .collect();
-    let segment = setup::segments(&data, &field, &input, &truth, &o).into_iter().next().unwrap();
+    let segment = setup::segments(data, field, input, truth, o).into_iter().next().unwrap();
     let seed = MissionSeed::new(1, 0);
-    let draw = setup::draw(&field, &segment, &seed, &o, &setup::detected_tubes(&segment, &truth));
-    let models = Models {
-        prep: &prep,
-        naps_pd: None,
-        profile: &profile,
-        set: DetectionSet::All,
-        children: o.children,
-        unmatched: o.unmatched,
-    };
+    let draw = setup::draw(field, &segment, &seed, o, &setup::detected_tubes(&segment, truth));
+    let models = r.models();
     for e in [RealEstimator::Pos, RealEstimator::Naps, RealEstimator::Jcbb] {
-        let a = fly::fly(e, &models, &input, &truth, &segment, &draw, &seed).unwrap();
-        let b = fly::fly(e, &models, &input, &scrambled, &segment, &draw, &seed).unwrap();
+        let a = fly::fly(e, &models, input, truth, &segment, &draw, &seed).unwrap();
+        let b = fly::fly(e, &models, input, &scrambled, &segment, &draw, &seed).unwrap();
         assert_eq!(a.poses, b.poses, "{e:?}");
         assert_eq!(a.final_, b.final_, "{e:?}");
     }
     // The landmarks-only oracle does read them (it is labelled an oracle).
     let oracle = Models { set: DetectionSet::Landmarks, ..models };
-    let a = fly::fly(RealEstimator::Pos, &oracle, &input, &truth, &segment, &draw, &seed).unwrap();
-    let b = fly::fly(RealEstimator::Pos, &oracle, &input, &scrambled, &segment, &draw, &seed).unwrap();
+    let a = fly::fly(RealEstimator::Pos, &oracle, input, truth, &segment, &draw, &seed).unwrap();
+    let b = fly::fly(RealEstimator::Pos, &oracle, input, &scrambled, &segment, &draw, &seed).unwrap();
     assert!(a.final_ != b.final_ || a.poses != b.poses);
 }
 
@@ -235,28 +257,16 @@ fn a_switch_of_the_ml_lineage_is_seen_in_the_tree_and_never_in_one_filter() {
     // ml_switched[i]: the ML's history before frame i is not the previous
     // ML's. A single filter only appends to its one history; the tree, from
     // an uncertain start among look-alike clusters, changes its mind.
-    let data = data();
-    let profile = profile();
-    let o = options();
-    let prep = Prepared::new(setup::config(&o.base, &profile, o.match_weight)).unwrap();
-    let field = Field::of(&data);
-    let (input, labels) = split(&data, 2, &FrameOptions::default()).unwrap();
-    let truth = setup::truths(&data, &field, &input, &labels, o.max_groundtruth_gap).unwrap();
-    let models = Models {
-        prep: &prep,
-        naps_pd: None,
-        profile: &profile,
-        set: DetectionSet::All,
-        children: o.children,
-        unmatched: o.unmatched,
-    };
+    let r = robot2();
+    let Robot2 { data, o, field, input, truth, .. } = &r;
+    let models = r.models();
     let mut tree_switches = 0;
-    for segment in setup::segments(&data, &field, &input, &truth, &o) {
+    for segment in setup::segments(data, field, input, truth, o) {
         for r in 0..2 {
             let seed = MissionSeed::new(1, r);
-            let draw = setup::draw(&field, &segment, &seed, &o, &setup::detected_tubes(&segment, &truth));
+            let draw = setup::draw(field, &segment, &seed, o, &setup::detected_tubes(&segment, truth));
             for e in [RealEstimator::Known, RealEstimator::Jcbb, RealEstimator::Pos] {
-                let f = fly::fly(e, &models, &input, &truth, &segment, &draw, &seed).unwrap();
+                let f = fly::fly(e, &models, input, truth, &segment, &draw, &seed).unwrap();
                 assert_eq!(f.ml_switched.len(), f.poses.len(), "{e:?}");
                 assert!(!f.ml_switched.first().copied().unwrap_or(false), "{e:?}: no switch at the first frame");
                 let n = f.ml_switched.iter().filter(|s| **s).count();

@@ -27,7 +27,7 @@ pub enum Assigned {
 }
 
 /// One estimator's flight over a segment.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Flown {
     /// The estimate after each frame flown (`None` after the estimator died).
     pub poses: Vec<Option<Pose2>>,
@@ -132,14 +132,7 @@ fn fly_navigator(
     let n_map = draw.map.len();
     let frames = segment.frames(input);
     let first = segment.start_frame + 1;
-    let mut out = Flown {
-        poses: Vec::new(),
-        online: Vec::new(),
-        final_: Vec::new(),
-        extinct: false,
-        hypotheses: 0,
-        ml_switched: Vec::new(),
-    };
+    let mut out = Flown { hypotheses: 0, ..Flown::default() };
     let mut previous: Vec<(u32, Vec<Association>)> = Vec::new();
     let mut steps: Vec<(u32, Vec<usize>)> = Vec::with_capacity(frames.len());
     for (i, frame) in frames.iter().enumerate() {
@@ -163,11 +156,16 @@ fn fly_navigator(
             Err(StepFailure::Error(e)) => return Err(RealDataError::Experiment(Box::new(e))),
         }
         out.poses.push((!out.extinct).then(|| nav.robot().0));
-        // The ML's history before this frame against the previous ML's.
-        let mut history = if out.extinct { Vec::new() } else { nav.ml_history() };
-        let earlier = history.iter().take_while(|(s, _)| *s < step).count();
-        out.ml_switched.push(!out.extinct && i > 0 && history[..earlier] != previous[..]);
-        previous = std::mem::take(&mut history);
+        // The ML's history before this frame against the previous ML's (a
+        // single filter only appends to its one history: never a switch).
+        if nav.tree().is_some() && !out.extinct {
+            let history = nav.ml_history();
+            let earlier = history.iter().take_while(|(s, _)| *s < step).count();
+            out.ml_switched.push(i > 0 && history[..earlier] != previous[..]);
+            previous = history;
+        } else {
+            out.ml_switched.push(false);
+        }
         let assoc = if out.extinct { None } else { nav.associations_at(step) };
         out.online.push(spread(frame.detections.len(), &keep, assoc, n_map));
         steps.push((step, keep));
@@ -205,14 +203,7 @@ fn fly_known(
     let noise = models.prep.baseline(naps_baselines::Method::NearestNeighbour).noise;
     let frames = segment.frames(input);
     let first = segment.start_frame + 1;
-    let mut out = Flown {
-        poses: Vec::new(),
-        online: Vec::new(),
-        final_: Vec::new(),
-        extinct: false,
-        hypotheses: 1,
-        ml_switched: Vec::new(),
-    };
+    let mut out = Flown { hypotheses: 1, ..Flown::default() };
     for (i, frame) in frames.iter().enumerate() {
         let q = odometry_cov(models.profile, held(frame));
         state.predict(&frame.increment, &q).map_err(ekf)?;
@@ -248,14 +239,7 @@ fn fly_known(
 /// Dead reckoning: the odometry composed from the believed start.
 fn dead_reckoning(input: &EstimatorInput, segment: &Segment, draw: &Draw) -> Flown {
     let mut pose = draw.start;
-    let mut out = Flown {
-        poses: Vec::new(),
-        online: Vec::new(),
-        final_: Vec::new(),
-        extinct: false,
-        hypotheses: 1,
-        ml_switched: Vec::new(),
-    };
+    let mut out = Flown { hypotheses: 1, ..Flown::default() };
     for frame in segment.frames(input) {
         pose = pose.compose(&frame.increment);
         out.poses.push(Some(pose));
