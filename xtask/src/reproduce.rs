@@ -29,7 +29,7 @@ USAGE:
 
 OPTIONS:
     --quick          Each sweep file's quick n (the whole set, 12 800 missions, in about 40 s
-                     on 2 cores) instead of the thesis' n (432 000 missions, about 18 minutes)
+                     on 2 cores) instead of the thesis' n (432 000 missions, about 55 minutes)
     --figure ID      Only this figure: 4-1 (the world picture), 4-2, 4-4 … 4-8, table4-1
                      (also accepted: fig4-4, a file stem of fixtures/figures/)
     --missions N     Missions per point and series for every sweep (overrides --quick)

@@ -20,7 +20,7 @@
 //! | predict | `x_r ← x_r ⊕ u`; `P_rr ← J₁P_rrJ₁ᵀ + J₂QJ₂ᵀ`; `P_rf ← J₁P_rf` | [`SlamState::predict`] |
 //! | predicted measurement | `ẑ = h(x_r, f_i)`, `H = [H_r 0 … H_f … 0]`, `S = HPHᵀ + R` | [`SlamState::predict_measurement`] |
 //! | joint innovation of pairings `(i₁,z₁)…(i_k,z_k)` | `ν = [z_a − ẑ_a]`, `S_J = H_J P H_Jᵀ + R_J`, `d² = νᵀS_J⁻¹ν` | [`SlamState::joint_innovation`] |
-//! | update (Joseph form) | `K = PH_JᵀS_J⁻¹`; `x ← x + Kν`; `P ← (I−KH)P(I−KH)ᵀ + KRKᵀ` | [`SlamState::update`] |
+//! | update (Joseph form) | `K = PH_JᵀS_J⁻¹`; `x ← x + Kν`; `P ← (I−KH)P(I−KH)ᵀ + KRKᵀ` | [`SlamState::update`]; into a new state, in one pass: [`SlamState::updated_copy`] |
 //! | augment with a new feature | `f = g(x_r, z)`; `P_ff = G_rP_rrG_rᵀ + G_zRG_zᵀ`; `P_f· = G_rP_r·` | [`SlamState::augment`] |
 //! | posterior marginal without updating | `x_I + K_Iν`, `P_II − K_I S_J K_Iᵀ` | [`JointInnovation::posterior_marginal`] |
 //!
@@ -38,6 +38,16 @@
 //! and `predict` clamp such a diagonal entry at 0 and change nothing else
 //! (the case that found it is in `docs/CHANGELOG.md`).
 //!
+//! ### What the update does not touch
+//!
+//! An a-priori feature that no update has correlated with the robot has
+//! exactly zero covariance with every other entry, and its rows of `M`, `K`
+//! and `E` are exact zeros: its columns of `P` take only zero products. The
+//! update skips such a column (the work is `O(n·n_a·k)` for `n_a` entries
+//! in play instead of `O(n²k)`: on a 10 × 10 field, 73 of 228 entries), and
+//! leaves every entry as subtracting those zeros would — the sign of an
+//! entry that is `−0.0` aside (docs/REPRODUCIBILITY.md).
+//!
 //! ## Where each part lives
 //!
 //! | module | what |
@@ -46,7 +56,7 @@
 //! | `measurement` | [`PredictedMeasurement`], [`Pairing`], [`SlamState::predict_measurement`] (also from a mounted sensor) |
 //! | `innovation` | [`JointInnovation`], [`SlamState::joint_innovation`] |
 //! | `posterior` | [`JointInnovation::posterior_marginal`], [`PosteriorView`] |
-//! | `update` | [`SlamState::update`], [`SlamState::augment`] |
+//! | `update` | [`SlamState::update`], [`SlamState::updated_copy`], [`SlamState::augment`] |
 //! | `stamp` | [`StateStamp`]: which state, at which revision, an innovation belongs to |
 //! | `validate` | the checks of covariance inputs ([`SlamState::from_joint`], [`SlamState::new`], [`SlamState::add_prior_feature`]) and their tolerances |
 //!

@@ -22,7 +22,7 @@ pub struct SlamState {
 /// Rows and columns of headroom kept in the covariance's allocation, so that
 /// augmenting a state (two rows and columns per new feature) rarely
 /// reallocates and moves the whole matrix.
-const HEADROOM: usize = 8;
+pub(crate) const HEADROOM: usize = 8;
 
 impl Clone for SlamState {
     /// A copy with room for a few more features (see `HEADROOM`).

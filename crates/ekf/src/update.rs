@@ -2,6 +2,7 @@
 //! map with a new feature.
 
 use crate::error::check_finite;
+use crate::state::HEADROOM;
 use crate::{EkfError, JointInnovation, SlamState, feature_offset, small};
 use naps_geometry::sensor::{self, RangeBearing};
 use naps_geometry::{Mat2, Pose2, wrap_angle};
@@ -22,9 +23,45 @@ impl SlamState {
     /// then unchanged.
     pub fn update(&mut self, ji: &JointInnovation) -> Result<(), EkfError> {
         ji.check_state(self)?;
+        let Some(c) = self.correction(ji)? else { return Ok(()) };
+        c.subtract(&mut self.cov, None);
+        self.mean = c.mean;
+        self.stamp.bump();
+        Ok(())
+    }
+
+    /// What [`SlamState::update`] would make of a clone of this state, built
+    /// in one pass: each column of the new covariance is this one's column
+    /// with the update's correction subtracted while it is in cache, instead
+    /// of a whole copy followed by a whole update. The same subtractions in
+    /// the same order per entry, so the result is bit for bit that of
+    /// `clone()` then `update(ji)` (`tests/updated_copy.rs`); the copy has
+    /// the room for a few features that a clone has. This is how the tree
+    /// builds every surviving child of a parent but the last.
+    ///
+    /// # Errors
+    /// As [`SlamState::update`]; this state is never changed.
+    pub fn updated_copy(&self, ji: &JointInnovation) -> Result<SlamState, EkfError> {
+        ji.check_state(self)?;
+        let Some(c) = self.correction(ji)? else { return Ok(self.clone()) };
+        let n = self.dim();
+        let mut cov = faer::Mat::<f64>::with_capacity(n + HEADROOM, n + HEADROOM);
+        cov.resize_with(n, n, |_, _| 0.0);
+        c.subtract(&mut cov, Some(&self.cov));
+        let mut mean = Vec::with_capacity(n + HEADROOM);
+        mean.extend_from_slice(&c.mean);
+        let mut stamp = self.stamp;
+        stamp.bump();
+        Ok(SlamState { mean, cov, capacity: n + HEADROOM, stamp })
+    }
+
+    /// The updated mean and the factors of the covariance correction
+    /// (`None` for an innovation without pairings), checked so that
+    /// applying them cannot fail.
+    fn correction(&self, ji: &JointInnovation) -> Result<Option<Correction>, EkfError> {
         let k2 = ji.nu.len();
         if k2 == 0 {
-            return Ok(());
+            return Ok(None);
         }
         let n = self.dim();
         // M = P Hᵀ, column-major n × 2k: column (2a+r) = Σ_c P[:, c]·H_a[r, c].
@@ -71,7 +108,7 @@ impl SlamState {
                 }
             }
         }
-        // Everything below is done in place, so check first that it cannot
+        // The correction is applied in place, so check first that it cannot
         // leave the state half-updated: with finite factors each new entry is
         // a sum of 2·2k finite products, finite unless it overflows, which the
         // magnitude bound excludes.
@@ -90,24 +127,7 @@ impl SlamState {
         }
         mean[2] = wrap_angle(mean[2]);
         check_finite("updated mean", &mean)?;
-        self.mean = mean;
-        // P ← P − K Mᵀ − M Kᵀ + K S Kᵀ = P − K Mᵀ − E Kᵀ, column by column.
-        // Entry (i, j) subtracts, for c = 0 … 2k − 1 in turn, K_ic·M_jc + E_ic·K_jc
-        // for i ≥ j; the upper part of column j takes, for r < j, the very same
-        // products in the same order as entry (j, r) does, so P stays exactly
-        // symmetric without a strided mirroring pass, and both loops are
-        // contiguous. The 2k columns are applied together per entry (one
-        // pass over P; the order of the subtractions per entry is unchanged),
-        // with 2k a constant for the common sizes so that the loop vectorises.
-        let cols = Factors { n, m: &m, k: &kmat, e: &e };
-        match k2 {
-            2 => cols.subtract_from::<2>(&mut self.cov),
-            4 => cols.subtract_from::<4>(&mut self.cov),
-            6 => cols.subtract_from::<6>(&mut self.cov),
-            _ => cols.subtract_from_any(&mut self.cov, k2),
-        }
-        self.stamp.bump();
-        Ok(())
+        Ok(Some(Correction { n, k2, mean, m, k: kmat, e }))
     }
 
     /// Augments the state with a new feature measured as `z` (range m,
@@ -173,16 +193,52 @@ impl SlamState {
     }
 }
 
+/// An update's result before it is applied: the new mean and the factors
+/// of `P ← P − K Mᵀ − E Kᵀ`.
+struct Correction {
+    n: usize,
+    k2: usize,
+    mean: Vec<f64>,
+    m: Vec<f64>,
+    k: Vec<f64>,
+    e: Vec<f64>,
+}
+
+impl Correction {
+    /// Applies the covariance correction to `cov` — in place, or to a copy
+    /// of `source` written column by column into `cov` (zeroed, `n × n`).
+    ///
+    /// Entry (i, j) subtracts, for c = 0 … 2k − 1 in turn, K_ic·M_jc + E_ic·K_jc
+    /// for i ≥ j; the upper part of column j takes, for r < j, the very same
+    /// products in the same order as entry (j, r) does, so P stays exactly
+    /// symmetric without a strided mirroring pass, and both loops are
+    /// contiguous. The 2k columns are applied together per entry (one
+    /// pass over P; the order of the subtractions per entry is unchanged),
+    /// with 2k a constant for the common sizes so that the loop vectorises.
+    fn subtract(&self, cov: &mut faer::Mat<f64>, source: Option<&faer::Mat<f64>>) {
+        let cols = Factors { n: self.n, m: &self.m, k: &self.k, e: &self.e, source };
+        match self.k2 {
+            2 => cols.subtract_from::<2>(cov),
+            4 => cols.subtract_from::<4>(cov),
+            6 => cols.subtract_from::<6>(cov),
+            _ => cols.subtract_from_any(cov, self.k2),
+        }
+    }
+}
+
 /// The `2k` columns of one factor.
 type Columns<'a, const K2: usize> = [&'a [f64]; K2];
 
 /// The factors of the update's rank-2k correction, column-major `n × 2k`:
 /// `M = PHᵀ`, the gain `K` and `E = M − K·S`.
+#[derive(Clone, Copy)]
 struct Factors<'a> {
     n: usize,
     m: &'a [f64],
     k: &'a [f64],
     e: &'a [f64],
+    /// Copy each column from here first (`None`: update in place).
+    source: Option<&'a faer::Mat<f64>>,
 }
 
 impl Factors<'_> {
@@ -196,6 +252,20 @@ impl Factors<'_> {
         );
         for j in 0..n {
             let col = cov.col_as_slice_mut(j);
+            if let Some(src) = self.source {
+                col.copy_from_slice(src.col_as_slice(j));
+            }
+            // A column whose rows of M, K and E are all zero takes only zero
+            // products (`K_i·0 + E_i·0` below, `0·M_r + 0·K_r` above): an
+            // a-priori feature no update has correlated with anything (its
+            // covariance with the robot and every other entry exactly +0,
+            // which predict, update and augment all keep). Skipping it leaves
+            // every entry as `x − 0` would; the one exception, the sign of an
+            // entry that is −0.0 (no sum, product or comparison sees it),
+            // is set out in docs/REPRODUCIBILITY.md.
+            if (0..K2).all(|c| m[c][j] == 0.0 && k[c][j] == 0.0 && e[c][j] == 0.0) {
+                continue;
+            }
             let (upper, lower) = col.split_at_mut(j);
             let len = n - j;
             let (a, b): ([f64; K2], [f64; K2]) = (std::array::from_fn(|c| m[c][j]), std::array::from_fn(|c| k[c][j]));
@@ -211,11 +281,15 @@ impl Factors<'_> {
         }
     }
 
-    /// [`Factors::subtract_from`] for any `2k`.
+    /// [`Factors::subtract_from`] for any `2k`, every column (no zero
+    /// column skipped: the reference the per-size loops are tested against).
     fn subtract_from_any(&self, cov: &mut faer::Mat<f64>, k2: usize) {
         let n = self.n;
         for j in 0..n {
             let col = cov.col_as_slice_mut(j);
+            if let Some(src) = self.source {
+                col.copy_from_slice(src.col_as_slice(j));
+            }
             let (upper, lower) = col.split_at_mut(j);
             for c in 0..k2 {
                 let (mc, kc, ec) =
@@ -284,11 +358,23 @@ mod tests {
         for n in [3usize, 4, 5, 7, 35, 52, 83] {
             for (k2, seed) in [(2usize, 1u64), (4, 2), (6, 3)] {
                 let (m, k, e) = (values(seed, n * k2), values(seed + 10, n * k2), values(seed + 20, n * k2));
+                let (mut m, mut k, mut e) = (m, k, e);
                 let p = values(seed + 30, n * n);
+                // Every third index from 3 on is dormant (n ≥ 7): zero rows
+                // in the factors, zero covariance with every other index, as
+                // an untouched a-priori feature has; the per-size loops skip
+                // those columns, the general one does not.
+                let dormant = |i: usize| n >= 7 && i >= 3 && i.is_multiple_of(3);
+                for c in 0..k2 {
+                    for i in (0..n).filter(|&i| dormant(i)) {
+                        (m[c * n + i], k[c * n + i], e[c * n + i]) = (0.0, 0.0, 0.0);
+                    }
+                }
                 let start = faer::Mat::<f64>::from_fn(n, n, |i, j| {
-                    p[i.max(j) * n + i.min(j)] + 4.0 * f64::from(u8::from(i == j))
+                    let v = p[i.max(j) * n + i.min(j)] + 4.0 * f64::from(u8::from(i == j));
+                    if i != j && (dormant(i) || dormant(j)) { 0.0 } else { v }
                 });
-                let factors = Factors { n, m: &m, k: &k, e: &e };
+                let factors = Factors { n, m: &m, k: &k, e: &e, source: None };
                 let (mut fixed, mut general) = (start.clone(), start.clone());
                 match k2 {
                     2 => factors.subtract_from::<2>(&mut fixed),
@@ -307,6 +393,19 @@ mod tests {
                     }
                 }
                 assert_ne!(fixed[(0, 0)], start[(0, 0)], "the correction did something");
+                // The same, written into a copy of the start matrix (updated_copy's path).
+                let mut into = faer::Mat::<f64>::zeros(n, n);
+                let copying = Factors { source: Some(&start), ..factors };
+                match k2 {
+                    2 => copying.subtract_from::<2>(&mut into),
+                    4 => copying.subtract_from::<4>(&mut into),
+                    _ => copying.subtract_from::<6>(&mut into),
+                }
+                for j in 0..n {
+                    for i in 0..n {
+                        assert_eq!(into[(i, j)].to_bits(), general[(i, j)].to_bits(), "copy: n = {n}, ({i}, {j})");
+                    }
+                }
             }
         }
     }

@@ -128,6 +128,9 @@ pub struct HypothesisTree {
     ni_gate: f64,
     filter: VisibilityModel,
     diagnostics: Diagnostics,
+    /// For each live hypothesis, the index of its parent among the previous
+    /// step's hypotheses ([`HypothesisTree::parents`]).
+    parents: Vec<usize>,
     /// Compute every child's NI term at once (the reference the lazy
     /// pruning is tested against: [`HypothesisTree::eager_negative_information`]).
     eager_ni: bool,
@@ -193,6 +196,7 @@ impl HypothesisTree {
             ni_gate,
             filter,
             diagnostics: Diagnostics::default(),
+            parents: vec![0],
             eager_ni: false,
         })
     }
@@ -204,6 +208,19 @@ impl HypothesisTree {
     pub fn eager_negative_information(mut self) -> Self {
         self.eager_ni = true;
         self
+    }
+
+    /// The lineage of the last step: entry `i` is the index, among the
+    /// hypotheses before that step, of the parent of `hypotheses()[i]`
+    /// (before the first step, the root's own index, `[0]`). After a failed
+    /// step the tree keeps its hypotheses, each its own parent. With it a
+    /// caller can follow each hypothesis back through the steps: which
+    /// lineages survive, and for how long (`examples/covariance_options.rs`
+    /// in naps-experiment measures what sharing a parent's covariance could
+    /// save with it).
+    #[inline]
+    pub fn parents(&self) -> &[usize] {
+        &self.parents
     }
 
     /// The configuration.
@@ -277,7 +294,7 @@ impl HypothesisTree {
         // an empty tree) and the step does not count.
         let mut parents = std::mem::take(&mut self.hypotheses);
         if let Err(e) = parents.iter_mut().try_for_each(|p| p.state.predict(control, odometry_cov)) {
-            self.hypotheses = parents;
+            self.keep(parents);
             return Err(e.into());
         }
         // If every survivor failed to materialise, the tree keeps the predicted ML.
@@ -291,7 +308,7 @@ impl HypothesisTree {
             match self.branch(pi, &parents[pi], scan, &groups, &mut plans, &mut diag) {
                 Ok(b) => bounds.push(b),
                 Err(e) => {
-                    self.hypotheses = parents;
+                    self.keep(parents);
                     return Err(e);
                 }
             }
@@ -309,28 +326,43 @@ impl HypothesisTree {
         }
         let mut parents: Vec<Option<Hypothesis>> = parents.into_iter().map(Some).collect();
         let mut next = Vec::with_capacity(kept.len());
+        let mut lineage = Vec::with_capacity(kept.len());
         for plan in kept {
             remaining[plan.parent] -= 1;
-            let new_features = plan.assignment.iter().filter(|a| a.is_none()).count();
-            let parent = if remaining[plan.parent] == 0 {
-                parents[plan.parent].take()
+            let pi = plan.parent;
+            // The last surviving child of a parent takes it and is updated in
+            // place; the others are built updated, in one pass (bit for bit
+            // the same: naps_ekf::SlamState::updated_copy).
+            let built = if remaining[pi] == 0 {
+                parents[pi].take().map(|p| Ok((p, false)))
             } else {
-                parents[plan.parent].as_ref().map(|p| copy_for_child(p, new_features))
+                parents[pi].as_ref().map(|p| copy_for_child(p, &plan))
             };
-            let Some(parent) = parent else { continue };
-            match self.materialise(parent, plan, scan, step) {
-                Ok(h) => next.push(h),
+            let Some(built) = built else { continue };
+            match built.and_then(|(h, updated)| self.materialise(h, updated, plan, scan, step)) {
+                Ok(h) => {
+                    next.push(h);
+                    lineage.push(pi);
+                }
                 Err(_) => diag.update_failures += 1,
             }
         }
         self.diagnostics.accumulate(&diag);
         if next.is_empty() {
             self.hypotheses = vec![fallback];
+            self.parents = vec![0];
             return Err(TreeError::Extinct { step });
         }
         self.hypotheses = next;
+        self.parents = lineage;
         self.step = step;
         Ok(StepReport { step, children, survivors: self.hypotheses.len(), diagnostics: diag })
+    }
+
+    /// After a failed step: the (predicted) hypotheses stay, each its own parent.
+    fn keep(&mut self, hypotheses: Vec<Hypothesis>) {
+        self.parents = (0..hypotheses.len()).collect();
+        self.hypotheses = hypotheses;
     }
 
     /// Every gated joint assignment of `scan` under `parent` becomes a plan;
@@ -596,11 +628,19 @@ impl HypothesisTree {
         }
     }
 
-    /// Builds a surviving child from (a copy of) its parent.
-    fn materialise(&self, mut h: Hypothesis, plan: ChildPlan, scan: &Scan, step: u32) -> Result<Hypothesis, TreeError> {
+    /// Builds a surviving child from (a copy of) its parent; `updated`: the
+    /// copy already has the plan's EKF update.
+    fn materialise(
+        &self,
+        mut h: Hypothesis,
+        updated: bool,
+        plan: ChildPlan,
+        scan: &Scan,
+        step: u32,
+    ) -> Result<Hypothesis, TreeError> {
         let cfg = &self.config;
         let ni = &cfg.negative_info;
-        if let Some(ji) = &plan.ji {
+        if let (Some(ji), false) = (&plan.ji, updated) {
             h.state.update(ji)?;
         }
         let per_scan = matches!(ni.method, NiMethod::PerScan(_));
@@ -660,21 +700,28 @@ impl HypothesisTree {
     }
 }
 
-/// A copy of `parent` for one of its children, with room in the feature
-/// list for the `new_features` the child adds (a plain clone has none, and
-/// the first `push` would move the list).
-fn copy_for_child(parent: &Hypothesis, new_features: usize) -> Hypothesis {
+/// A copy of `parent` for the child `plan`, with its EKF update applied
+/// when it has one (`true`), and room in the feature list for the features
+/// the child adds (a plain clone has none, and the first `push` would move
+/// the list).
+fn copy_for_child(parent: &Hypothesis, plan: &ChildPlan) -> Result<(Hypothesis, bool), TreeError> {
+    let new_features = plan.assignment.iter().filter(|a| a.is_none()).count();
     let mut features = Vec::with_capacity(parent.features.len() + new_features);
     features.extend_from_slice(&parent.features);
-    Hypothesis {
-        state: parent.state.clone(),
+    let (state, updated) = match &plan.ji {
+        Some(ji) => (parent.state.updated_copy(ji)?, true),
+        None => (parent.state.clone(), false),
+    };
+    let h = Hypothesis {
+        state,
         features,
         total: parent.total,
         last: parent.last,
         rank_score: parent.rank_score,
         history: parent.history.clone(),
         grid: parent.grid.clone(),
-    }
+    };
+    Ok((h, updated))
 }
 
 /// Depth-first enumeration of joint assignments: measurement `j` takes each

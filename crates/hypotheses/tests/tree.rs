@@ -184,6 +184,42 @@ proptest! {
         prop_assert_eq!(top(30, 0.729), reference.clone());
         prop_assert_eq!(top(3, 1e-9), reference);
     }
+
+    /// `parents()` names each survivor's parent: the survivor's history is
+    /// the parent's plus this step's associations, and its score terms are
+    /// the parent's plus this step's (a wrong index would pair a child with
+    /// a sibling's parent, whose history or totals differ).
+    #[test]
+    fn parents_name_each_survivors_parent(
+        fs in proptest::collection::vec((5.0f64..18.0, -6.0f64..6.0), 3..7),
+        zs in proptest::collection::vec((6.0f64..18.0, -0.35f64..0.35), 1..4),
+        sx in 0.5f64..6.0, sy in 0.5f64..6.0,
+        scorer in prop_oneof![Just(Scorer::Pos), Just(Scorer::Naps)],
+        cap in 2usize..12,
+    ) {
+        let prior: Vec<Gaussian2> = fs.iter().map(|&(x, y)| iso(x, y, 0.7)).collect();
+        let scan = Scan::new(zs.iter().map(|&(r, b)| RangeBearing::new(r, b)).collect());
+        let (u, q) = still();
+        let mut c = config(scorer, mc());
+        c.max_hypotheses = cap;
+        let mut tree = HypothesisTree::new(c, Pose2::identity(), &diag3(sx, sy, 0.02), &prior).unwrap();
+        prop_assert_eq!(tree.parents(), &[0][..]);
+        let history = |h: &naps_hypotheses::Hypothesis, upto: u32| -> Vec<(u32, Vec<Association>)> {
+            h.history().filter(|s| s.step <= upto).map(|s| (s.step, s.associations.to_vec())).collect()
+        };
+        for step in 1..=3u32 {
+            let before = tree.hypotheses().to_vec();
+            tree.step(&u, &q, &scan).unwrap();
+            prop_assert_eq!(tree.parents().len(), tree.hypotheses().len());
+            for (child, &p) in tree.hypotheses().iter().zip(tree.parents()) {
+                prop_assert!(p < before.len(), "parent {} of {}", p, before.len());
+                let parent = &before[p];
+                prop_assert_eq!(history(child, step - 1), history(parent, step - 1));
+                prop_assert_eq!(child.total().matches, parent.total().matches + child.last().matches);
+                prop_assert_eq!(child.total().mahalanobis, parent.total().mahalanobis + child.last().mahalanobis);
+            }
+        }
+    }
 }
 
 /// Two a-priori features at (almost) the same place: matching either gives
