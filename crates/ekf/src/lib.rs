@@ -44,7 +44,7 @@
 //! exactly zero covariance with every other entry, and its rows of `M`, `K`
 //! and `E` are exact zeros: its columns of `P` take only zero products. The
 //! update skips such a column (the work is `O(n·n_a·k)` for `n_a` entries
-//! in play instead of `O(n²k)`: on a 10 × 10 field, 73 of 228 entries), and
+//! in play instead of `O(n²k)`: on a 10 × 10 field about 74 of 230), and
 //! leaves every entry as subtracting those zeros would — the sign of an
 //! entry that is `−0.0` aside (docs/REPRODUCIBILITY.md).
 //!

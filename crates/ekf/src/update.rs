@@ -108,8 +108,8 @@ impl SlamState {
                 }
             }
         }
-        // The correction is applied in place, so check first that it cannot
-        // leave the state half-updated: with finite factors each new entry is
+        // Applied in place, a correction that failed half-way would leave the
+        // state half-updated, so check first that it cannot: with finite factors each new entry is
         // a sum of 2·2k finite products, finite unless it overflows, which the
         // magnitude bound excludes.
         let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
@@ -261,8 +261,8 @@ impl Factors<'_> {
             // covariance with the robot and every other entry exactly +0,
             // which predict, update and augment all keep). Skipping it leaves
             // every entry as `x − 0` would; the one exception, the sign of an
-            // entry that is −0.0 (no sum, product or comparison sees it),
-            // is set out in docs/REPRODUCIBILITY.md.
+            // entry that is −0.0 (invisible to comparisons and to any sum
+            // with a nonzero term), is set out in docs/REPRODUCIBILITY.md.
             if (0..K2).all(|c| m[c][j] == 0.0 && k[c][j] == 0.0 && e[c][j] == 0.0) {
                 continue;
             }
@@ -357,8 +357,8 @@ mod tests {
     fn fixed_size_corrections_equal_the_general_one_bit_for_bit() {
         for n in [3usize, 4, 5, 7, 35, 52, 83] {
             for (k2, seed) in [(2usize, 1u64), (4, 2), (6, 3)] {
-                let (m, k, e) = (values(seed, n * k2), values(seed + 10, n * k2), values(seed + 20, n * k2));
-                let (mut m, mut k, mut e) = (m, k, e);
+                let (mut m, mut k, mut e) =
+                    (values(seed, n * k2), values(seed + 10, n * k2), values(seed + 20, n * k2));
                 let p = values(seed + 30, n * n);
                 // Every third index from 3 on is dormant (n ≥ 7): zero rows
                 // in the factors, zero covariance with every other index, as

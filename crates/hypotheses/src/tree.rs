@@ -334,12 +334,12 @@ impl HypothesisTree {
             // place; the others are built updated, in one pass (bit for bit
             // the same: naps_ekf::SlamState::updated_copy).
             let built = if remaining[pi] == 0 {
-                parents[pi].take().map(|p| Ok((p, false)))
+                parents[pi].take().map(|p| take_for_child(p, &plan))
             } else {
                 parents[pi].as_ref().map(|p| copy_for_child(p, &plan))
             };
             let Some(built) = built else { continue };
-            match built.and_then(|(h, updated)| self.materialise(h, updated, plan, scan, step)) {
+            match built.and_then(|h| self.materialise(h, plan, scan, step)) {
                 Ok(h) => {
                     next.push(h);
                     lineage.push(pi);
@@ -628,21 +628,11 @@ impl HypothesisTree {
         }
     }
 
-    /// Builds a surviving child from (a copy of) its parent; `updated`: the
-    /// copy already has the plan's EKF update.
-    fn materialise(
-        &self,
-        mut h: Hypothesis,
-        updated: bool,
-        plan: ChildPlan,
-        scan: &Scan,
-        step: u32,
-    ) -> Result<Hypothesis, TreeError> {
+    /// Builds a surviving child from its parent (or a copy of it) with the
+    /// plan's EKF update already applied.
+    fn materialise(&self, mut h: Hypothesis, plan: ChildPlan, scan: &Scan, step: u32) -> Result<Hypothesis, TreeError> {
         let cfg = &self.config;
         let ni = &cfg.negative_info;
-        if let (Some(ji), false) = (&plan.ji, updated) {
-            h.state.update(ji)?;
-        }
         let per_scan = matches!(ni.method, NiMethod::PerScan(_));
         let track_visibility = per_scan && cfg.scorer.uses_negative_information();
         let mut associations = Vec::with_capacity(plan.assignment.len());
@@ -700,19 +690,28 @@ impl HypothesisTree {
     }
 }
 
-/// A copy of `parent` for the child `plan`, with its EKF update applied
-/// when it has one (`true`), and room in the feature list for the features
+/// `parent` itself for its last surviving child `plan`, with the plan's EKF
+/// update applied in place.
+fn take_for_child(mut parent: Hypothesis, plan: &ChildPlan) -> Result<Hypothesis, TreeError> {
+    if let Some(ji) = &plan.ji {
+        parent.state.update(ji)?;
+    }
+    Ok(parent)
+}
+
+/// A copy of `parent` for the child `plan`, with the plan's EKF update
+/// applied as it is copied, and room in the feature list for the features
 /// the child adds (a plain clone has none, and the first `push` would move
 /// the list).
-fn copy_for_child(parent: &Hypothesis, plan: &ChildPlan) -> Result<(Hypothesis, bool), TreeError> {
+fn copy_for_child(parent: &Hypothesis, plan: &ChildPlan) -> Result<Hypothesis, TreeError> {
     let new_features = plan.assignment.iter().filter(|a| a.is_none()).count();
     let mut features = Vec::with_capacity(parent.features.len() + new_features);
     features.extend_from_slice(&parent.features);
-    let (state, updated) = match &plan.ji {
-        Some(ji) => (parent.state.updated_copy(ji)?, true),
-        None => (parent.state.clone(), false),
+    let state = match &plan.ji {
+        Some(ji) => parent.state.updated_copy(ji)?,
+        None => parent.state.clone(),
     };
-    let h = Hypothesis {
+    Ok(Hypothesis {
         state,
         features,
         total: parent.total,
@@ -720,8 +719,7 @@ fn copy_for_child(parent: &Hypothesis, plan: &ChildPlan) -> Result<(Hypothesis, 
         rank_score: parent.rank_score,
         history: parent.history.clone(),
         grid: parent.grid.clone(),
-    };
-    Ok((h, updated))
+    })
 }
 
 /// Depth-first enumeration of joint assignments: measurement `j` takes each
