@@ -59,8 +59,9 @@ enum Sub {
     Reliability(ReliabilityArgs),
 }
 
+/// The recorded data a command reads: the dataset, its sensor profile, the robots.
 #[derive(Debug, clap::Args)]
-struct ReliabilityArgs {
+struct Recorded {
     /// The dataset directory.
     #[arg(long, value_name = "DIR")]
     data: PathBuf,
@@ -72,6 +73,19 @@ struct ReliabilityArgs {
     /// The robots, comma-separated (default: all of the dataset's).
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     robots: Option<Vec<u32>>,
+}
+
+impl Recorded {
+    /// The dataset and the profile, read.
+    fn load(&self) -> Result<(Dataset, SensorProfile), Failure> {
+        Ok((Dataset::from_dir(&self.data).map_err(failure)?, load_profile(self.profile.as_deref())?))
+    }
+}
+
+#[derive(Debug, clap::Args)]
+struct ReliabilityArgs {
+    #[command(flatten)]
+    recorded: Recorded,
 
     /// Occluded tubes: keep (what the estimator faces) or drop (what the table was fitted on).
     #[arg(long, default_value = "keep", value_parser = ["keep", "drop"])]
@@ -88,17 +102,8 @@ struct ReliabilityArgs {
 
 #[derive(Debug, clap::Args)]
 struct RunArgs {
-    /// The dataset directory.
-    #[arg(long, value_name = "DIR")]
-    data: PathBuf,
-
-    /// The sensor profile (default: the committed dataset-6 calibration).
-    #[arg(long, value_name = "FILE")]
-    profile: Option<PathBuf>,
-
-    /// The robots, comma-separated (default: all of the dataset's).
-    #[arg(long, value_name = "LIST", value_delimiter = ',')]
-    robots: Option<Vec<u32>>,
+    #[command(flatten)]
+    recorded: Recorded,
 
     /// Draws (map and start) per segment.
     #[arg(long, default_value_t = 4)]
@@ -225,12 +230,11 @@ fn realdata_failure(e: realdata::RealDataError) -> Failure {
 }
 
 fn run_reliability(a: ReliabilityArgs) -> Result<(), Failure> {
-    let data = Dataset::from_dir(&a.data).map_err(failure)?;
-    let profile = load_profile(a.profile.as_deref())?;
+    let (data, profile) = a.recorded.load()?;
     let r = {
         use realdata::reliability::{Occluded, reliability};
         let occluded = if a.occluded == "drop" { Occluded::Drop } else { Occluded::Keep };
-        reliability(&data, &profile, a.robots.as_deref(), occluded).map_err(realdata_failure)?
+        reliability(&data, &profile, a.recorded.robots.as_deref(), occluded).map_err(realdata_failure)?
     };
     print!("{}", r.table());
     if let Some(path) = &a.svg {
@@ -248,10 +252,9 @@ fn run_reliability(a: ReliabilityArgs) -> Result<(), Failure> {
 }
 
 fn run_run(a: RunArgs) -> Result<(), Failure> {
-    let data = Dataset::from_dir(&a.data).map_err(failure)?;
-    let profile = load_profile(a.profile.as_deref())?;
+    let (data, profile) = a.recorded.load()?;
     let options = RealDataOptions {
-        robots: a.robots,
+        robots: a.recorded.robots,
         seeds: a.seeds,
         master_seed: a.seed,
         map_sigma: a.map_sigma,

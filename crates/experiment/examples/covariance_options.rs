@@ -65,6 +65,8 @@ mod state;
 /// Timed dense costs (ns) at a grid of state dimensions.
 struct DenseCosts {
     dims: Vec<f64>,
+    /// `dims[i]²`, the interpolation's abscissae.
+    dims_sq: Vec<f64>,
     clone: Vec<f64>,
     /// `update[k − 1][i]`: the update with `k` pairings at `dims[i]`.
     update: [Vec<f64>; 3],
@@ -88,7 +90,12 @@ fn time(reps: usize, mut f: impl FnMut()) -> f64 {
 impl DenseCosts {
     fn measure() -> Self {
         let r = state::noise();
-        let mut out = DenseCosts { dims: Vec::new(), clone: Vec::new(), update: [Vec::new(), Vec::new(), Vec::new()] };
+        let mut out = DenseCosts {
+            dims: Vec::new(),
+            dims_sq: Vec::new(),
+            clone: Vec::new(),
+            update: [Vec::new(), Vec::new(), Vec::new()],
+        };
         for n in [16usize, 24, 36, 50, 70, 100, 130] {
             // The benchmarks' state, made dense: `P + 10⁻³·𝟙𝟙ᵀ` correlates
             // every pair of entries, so no column is skipped as dormant and
@@ -99,6 +106,7 @@ impl DenseCosts {
             let dense = naps_ekf::faer::Mat::<f64>::from_fn(d, d, |i, j| p[(i, j)] + 1e-3);
             let s = SlamState::from_joint(s.mean(), dense.as_ref()).unwrap();
             out.dims.push(s.dim() as f64);
+            out.dims_sq.push((s.dim() * s.dim()) as f64);
             let t_clone = time(60, || {
                 black_box(black_box(&s).clone());
             });
@@ -127,7 +135,7 @@ impl DenseCosts {
     /// to `d²` beyond them).
     fn at(&self, table: &[f64], d: f64) -> f64 {
         let x = d * d;
-        let sq: Vec<f64> = self.dims.iter().map(|v| v * v).collect();
+        let sq = &self.dims_sq;
         let last = sq.len() - 1;
         if x >= sq[last] {
             return table[last] * x / sq[last];

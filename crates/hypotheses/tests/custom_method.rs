@@ -11,7 +11,8 @@
 #![allow(clippy::unwrap_used)]
 
 mod common;
-use naps_geometry::{Footprint, Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Sector, Vec2};
+use common::iso;
+use naps_geometry::{Footprint, Gaussian2, Mat3, Pose2, RangeBearing, Sector};
 use naps_hypotheses::{HypothesisTree, NiMethod, Scan, Scorer};
 use naps_negative_info::FootprintProbability;
 use naps_negative_info::exact::Exact;
@@ -49,10 +50,6 @@ impl FootprintProbability for Blind {
     fn probability(&self, _: &Gaussian2, _: &Sector) -> f64 {
         0.0
     }
-}
-
-fn iso(x: f64, y: f64, s: f64) -> Gaussian2 {
-    Gaussian2::new_unchecked(Vec2::new(x, y), Mat2::new(s * s, 0.0, 0.0, s * s))
 }
 
 /// The scores (ranking score, C_neg of the step) of the tree's hypotheses

@@ -10,8 +10,8 @@
 #![allow(clippy::unwrap_used)]
 
 mod common;
-use common::noise;
-use naps_geometry::{Footprint, Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Sector, Vec2};
+use common::{diag3, iso, noise};
+use naps_geometry::{Footprint, Gaussian2, Pose2, RangeBearing, Sector, Vec2};
 use naps_hypotheses::{
     Children, HypothesisTree, NiMethod, NiState, Scan, Scorer, StepReport, TreeConfig, TreeError, Unmatched,
 };
@@ -82,14 +82,6 @@ impl FootprintProbability for Probe {
     fn name(&self) -> &str {
         "probe"
     }
-}
-
-fn iso(x: f64, y: f64, s: f64) -> Gaussian2 {
-    Gaussian2::new_unchecked(Vec2::new(x, y), Mat2::new(s * s, 0.0, 0.0, s * s))
-}
-
-fn diag3(a: f64, b: f64, c: f64) -> Mat3 {
-    Mat3::new(a * a, 0.0, 0.0, 0.0, b * b, 0.0, 0.0, 0.0, c * c)
 }
 
 /// One random configuration; `probe` the custom method when drawn.

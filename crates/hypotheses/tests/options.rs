@@ -5,22 +5,9 @@
 #![allow(clippy::unwrap_used)]
 
 mod common;
-use common::noise;
-use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Vec2};
-use naps_hypotheses::{Association, Children, HypothesisTree, NiMethod, Scan, Scorer, TreeConfig, Unmatched};
-use naps_negative_info::monte_carlo::MonteCarlo;
-
-fn mc() -> NiMethod {
-    NiMethod::monte_carlo(MonteCarlo::new(128, 20110509, 0.95).unwrap())
-}
-
-fn iso(x: f64, y: f64, s: f64) -> Gaussian2 {
-    Gaussian2::new_unchecked(Vec2::new(x, y), Mat2::new(s * s, 0.0, 0.0, s * s))
-}
-
-fn diag3(a: f64, b: f64, c: f64) -> Mat3 {
-    Mat3::new(a * a, 0.0, 0.0, 0.0, b * b, 0.0, 0.0, 0.0, c * c)
-}
+use common::{diag3, iso, mc, noise};
+use naps_geometry::{Gaussian2, Pose2, RangeBearing, Vec2};
+use naps_hypotheses::{Association, Children, HypothesisTree, Scan, Scorer, TreeConfig, Unmatched};
 
 /// A cluster of three features 0.3 m apart 8 m ahead, the robot uncertain:
 /// every detection gates with every feature.

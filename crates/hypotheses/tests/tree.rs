@@ -3,13 +3,12 @@
 #![allow(clippy::unwrap_used)]
 
 mod common;
-use common::noise;
+use common::{diag3, iso, mc, noise};
 use naps_ekf::{Pairing, SlamState};
 use naps_geometry::sensor::observe;
-use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Sector, Vec2, chi2_quantile};
+use naps_geometry::{Gaussian2, Mat3, Pose2, RangeBearing, Sector, Vec2, chi2_quantile};
 use naps_hypotheses::{Association, HypothesisTree, NiMethod, Scan, Scorer, TreeConfig};
 use naps_negative_info::exact::Exact;
-use naps_negative_info::monte_carlo::MonteCarlo;
 use proptest::prelude::*;
 
 fn config(scorer: Scorer, method: NiMethod) -> TreeConfig {
@@ -18,18 +17,6 @@ fn config(scorer: Scorer, method: NiMethod) -> TreeConfig {
 
 fn exact() -> NiMethod {
     NiMethod::exact(Exact::new(1e-9).unwrap())
-}
-
-fn mc() -> NiMethod {
-    NiMethod::monte_carlo(MonteCarlo::new(128, 20110509, 0.95).unwrap())
-}
-
-fn iso(x: f64, y: f64, s: f64) -> Gaussian2 {
-    Gaussian2::new_unchecked(Vec2::new(x, y), Mat2::new(s * s, 0.0, 0.0, s * s))
-}
-
-fn diag3(a: f64, b: f64, c: f64) -> Mat3 {
-    Mat3::new(a * a, 0.0, 0.0, 0.0, b * b, 0.0, 0.0, 0.0, c * c)
 }
 
 /// Zero-motion step with a negligible odometry noise.

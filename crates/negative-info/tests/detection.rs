@@ -2,30 +2,16 @@
 //! [`DetectionTable`] three ways, against the thesis' sector mass and against
 //! an independent brute-force quadrature; masks; the adapter's contract.
 
+mod common;
+use common::{fixed, gaussian};
+
 use naps_geometry::{Footprint, Gaussian2, Mat2, Sector, Vec2};
 use naps_negative_info::{
     AnnularSector, DetectionFootprint, DetectionTable, Exact, ExpectedDetection, FootprintProbability, MonteCarlo,
     NiError, WhitenedGrid,
 };
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
 use std::f64::consts::PI;
-
-fn fixed(cases: u32, seed: u64) -> Config {
-    Config { cases, rng_seed: RngSeed::Fixed(seed), failure_persistence: None, ..Config::default() }
-}
-
-/// `R(θ)·diag(σ₁², σ₂²)·R(θ)ᵀ`.
-fn rotated_cov(s1: f64, s2: f64, theta: f64) -> Mat2 {
-    let (s, c) = theta.sin_cos();
-    let r = Mat2::new(c, -s, s, c);
-    let cov = r * Mat2::new(s1 * s1, 0.0, 0.0, s2 * s2) * r.transpose();
-    (cov + cov.transpose()) * 0.5
-}
-
-fn gaussian(mx: f64, my: f64, s1: f64, s2: f64, theta: f64) -> Gaussian2 {
-    Gaussian2::new_unchecked(Vec2::new(mx, my), rotated_cov(s1, s2, theta))
-}
 
 /// A sector of range 1–50 m and half-angle 0.05–3.0 rad, with a Gaussian
 /// whose mean lies within 2R of the apex and standard deviations log-uniform

@@ -1,23 +1,14 @@
 //! The footprint probability `P_f`: the exact reference against independent
 //! references, and the Monte Carlo heuristic against the exact reference.
 
+mod common;
+use common::{fixed, gaussian};
+
 use naps_geometry::{Gaussian2, Mat2, Sector, Vec2, chi2_quantile};
 use naps_negative_info::{Exact, FootprintProbability, MonteCarlo, NiError, exact, monte_carlo};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::test_runner::Config;
 use std::f64::consts::PI;
-
-/// `R(θ)·diag(σ₁², σ₂²)·R(θ)ᵀ`.
-fn rotated_cov(s1: f64, s2: f64, theta: f64) -> Mat2 {
-    let (s, c) = theta.sin_cos();
-    let r = Mat2::new(c, -s, s, c);
-    let cov = r * Mat2::new(s1 * s1, 0.0, 0.0, s2 * s2) * r.transpose();
-    (cov + cov.transpose()) * 0.5
-}
-
-fn gaussian(mx: f64, my: f64, s1: f64, s2: f64, theta: f64) -> Gaussian2 {
-    Gaussian2::new_unchecked(Vec2::new(mx, my), rotated_cov(s1, s2, theta))
-}
 
 /// A sector of range 1–50 m and half-angle 0.05–3.0 rad.
 fn sector_strategy() -> impl Strategy<Value = Sector> {
@@ -37,10 +28,6 @@ fn case_strategy() -> impl Strategy<Value = (Gaussian2, Sector)> {
             },
         )
     })
-}
-
-fn fixed_config(cases: u32, seed: u64) -> Config {
-    Config { cases, rng_seed: RngSeed::Fixed(seed), failure_persistence: None, ..Config::default() }
 }
 
 /// `Φ(x)`, the standard normal CDF.
@@ -237,7 +224,7 @@ fn polar_midpoint(g: &Gaussian2, sector: &Sector, n_b: usize, n_r: usize) -> f64
 fn exact_matches_brute_force_polar_quadrature() {
     let tol = 1e-10;
     let exact = Exact::new(tol).unwrap();
-    let mut runner = proptest::test_runner::TestRunner::new(fixed_config(6, 0x5eed));
+    let mut runner = proptest::test_runner::TestRunner::new(fixed(6, 0x5eed));
     let strategy = (5.0..30.0f64, 0.1..2.0f64, 0.0..1.5f64, -PI..PI, 1.0..15.0f64, 1.0..15.0f64, 0.0..PI);
     let worst = std::cell::Cell::new(0.0f64);
     runner
@@ -298,7 +285,7 @@ fn monte_carlo_is_within_its_error_bound_of_exact() {
     let exact = Exact::new(1e-9).unwrap();
     for (n, seed) in [(128usize, 20110509u64), (1024, 77)] {
         let mc = MonteCarlo::new(n, seed, 0.95).unwrap();
-        let mut runner = proptest::test_runner::TestRunner::new(fixed_config(256, 0xC0FFEE + n as u64));
+        let mut runner = proptest::test_runner::TestRunner::new(fixed(256, 0xC0FFEE + n as u64));
         let (sum_sq, count, gated) =
             (std::cell::Cell::new(0.0f64), std::cell::Cell::new(0usize), std::cell::Cell::new(0usize));
         runner

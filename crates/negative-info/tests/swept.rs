@@ -12,27 +12,18 @@
 //!    plain count; the scan grid records the union once per measurement.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+use common::{fixed, rotated_cov};
+
 use naps_geometry::footprint::{Footprint, MAX_SWEEPS};
 use naps_geometry::{Gaussian2, Mat2, Pose2, Sector, Vec2, chi2_quantile};
 use naps_negative_info::swept::union_estimate;
 use naps_negative_info::{Exact, FootprintProbability, MonteCarlo, ScanGrid};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed, TestRunner};
+use proptest::test_runner::TestRunner;
 use statrs::function::erf::erfc;
 use std::cell::Cell;
 use std::f64::consts::{FRAC_PI_2, PI, SQRT_2};
-
-fn fixed(cases: u32, seed: u64) -> Config {
-    Config { cases, rng_seed: RngSeed::Fixed(seed), failure_persistence: None, ..Config::default() }
-}
-
-/// `R(θ)·diag(σ₁², σ₂²)·R(θ)ᵀ`, symmetrised.
-fn rotated_cov(s1: f64, s2: f64, theta: f64) -> Mat2 {
-    let (s, c) = theta.sin_cos();
-    let r = Mat2::new(c, -s, s, c);
-    let cov = r * Mat2::new(s1 * s1, 0.0, 0.0, s2 * s2) * r.transpose();
-    (cov + cov.transpose()) * 0.5
-}
 
 /// The Gaussian of the feature relative to the apex `a` (the sweep's own frame).
 fn shifted(g: &Gaussian2, a: &Vec2) -> Gaussian2 {
