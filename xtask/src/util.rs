@@ -119,25 +119,19 @@ pub fn human_duration(d: Duration) -> String {
     }
 }
 
-/// Writes `contents` to `path` atomically: a temporary file in the same
-/// directory, synced, then renamed over the target, so that an interrupted
-/// task never leaves a truncated file.
+#[path = "../../crates/experiment/src/atomic.rs"]
+mod atomic;
+
+/// Writes `contents` to `path` whole or not at all, so that an interrupted
+/// task never leaves a truncated file; a device such as `/dev/null` is
+/// written in place, never replaced (`crates/experiment/src/atomic.rs`, the
+/// one copy of this code, compiled here too: xtask depends on no NAPS crate).
 ///
 /// # Errors
 /// A runtime failure naming the path.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Failure> {
-    use std::io::Write;
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let fail = |e: std::io::Error| Failure::runtime(format!("cannot write '{}': {e}", path.display()));
-    let mut f = std::fs::File::create(&tmp).map_err(fail)?;
-    f.write_all(contents).and_then(|()| f.sync_all()).map_err(fail)?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        fail(e)
-    })
+    atomic::write_atomic(path, contents)
+        .map_err(|e| Failure::runtime(format!("cannot write '{}': {e}", path.display())))
 }
 
 #[cfg(test)]

@@ -5,8 +5,8 @@ use super::Failure;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use naps_experiment::sweep::Sweep;
 use naps_scenario::Config;
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::IsTerminal;
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
@@ -40,21 +40,12 @@ pub(crate) fn progress_bar(len: u64, what: &str) -> ProgressBar {
     bar
 }
 
-/// Writes `contents` to `path` atomically: a temporary file in the same
-/// directory, flushed, then renamed over the target.
+/// Writes `contents` to `path` whole or not at all
+/// ([`naps_experiment::write_atomic`]: a device such as `/dev/null` is
+/// written in place, never replaced).
 pub(crate) fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Failure> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    let tmp: PathBuf = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let fail = |e: std::io::Error| Failure::runtime(format!("cannot write '{}': {e}", path.display()));
-    let mut f = std::fs::File::create(&tmp).map_err(fail)?;
-    f.write_all(contents).map_err(fail)?;
-    f.sync_all().map_err(fail)?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        fail(e)
-    })
+    naps_experiment::write_atomic(path, contents)
+        .map_err(|e| Failure::runtime(format!("cannot write '{}': {e}", path.display())))
 }
 
 /// The process' interrupt flag: raised by the first Ctrl-C (or SIGTERM);

@@ -39,7 +39,8 @@ pub(crate) struct Args {
 
     /// Write the picture (true features, a-priori means with 95% ellipses,
     /// planned survey, target, start) as SVG to OUT (written to a temporary
-    /// file, then renamed, so OUT is never half-written).
+    /// file, then renamed, so OUT is never half-written; a device such as
+    /// /dev/stdout is written in place).
     #[arg(long, value_name = "OUT")]
     svg: Option<PathBuf>,
 }

@@ -19,6 +19,8 @@
 //! - [`tree_config`]: from a scenario configuration to the tree's, with the
 //!   costly shared parts (the Monte Carlo point set) built once per run.
 //! - [`render`] and [`svg`]: pictures (Figure 4-1, mission replays, plots).
+//! - [`atomic`]: output files written whole or not at all, devices and
+//!   FIFOs in place.
 //! - [`replay`]: the interactive replay of one mission, a self-contained
 //!   HTML page with every live hypothesis at every step
 //!   ([`mission::fly_live`] records them).
@@ -31,6 +33,7 @@
 //! per step, so results are the same bytes for any number of threads.
 
 pub mod ablation;
+pub mod atomic;
 pub mod estimator;
 pub mod mission;
 pub mod realdata;
@@ -75,4 +78,5 @@ pub enum ExperimentError {
     },
 }
 
+pub use atomic::write_atomic;
 pub use estimator::Estimator;

@@ -36,7 +36,6 @@ use crate::estimator::Estimator;
 use crate::mission::MissionRecord;
 use naps_scenario::{Config, fnv1a64};
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Format tag of a flight-cache file (its first line).
@@ -159,15 +158,8 @@ impl FlightCache {
         let csv = missions_csv(&rows)?;
         let text = format!("{}\n{csv}{}\n", key.header(), seal_of(&csv));
         let path = self.path(key);
-        let fail = |e: std::io::Error| SweepError::Read { path: path.display().to_string(), reason: e.to_string() };
-        let tmp = self.dir.join(format!(".{}.tmp{}", key.file_name(), std::process::id()));
-        let mut f = std::fs::File::create(&tmp).map_err(fail)?;
-        f.write_all(text.as_bytes()).map_err(fail)?;
-        drop(f);
-        std::fs::rename(&tmp, &path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            fail(e)
-        })
+        crate::write_atomic(&path, text.as_bytes())
+            .map_err(|e| SweepError::Read { path: path.display().to_string(), reason: e.to_string() })
     }
 }
 
