@@ -12,13 +12,15 @@ use std::path::{Path, PathBuf};
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("naps-atomic-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::create_dir_all(&dir).expect("the scratch directory can be made");
     dir
 }
 
 fn entries(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> =
-        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .expect("the scratch directory can be listed")
+        .map(|e| e.expect("an entry can be read").file_name().to_string_lossy().into_owned())
+        .collect();
     names.sort();
     names
 }
