@@ -48,6 +48,12 @@ pub(crate) fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Failure> 
         .map_err(|e| Failure::runtime(format!("cannot write '{}': {e}", path.display())))
 }
 
+/// Writes `value` as pretty-printed JSON to `path` ([`write_atomic`]).
+pub(crate) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), Failure> {
+    let text = serde_json::to_string_pretty(value).map_err(Failure::runtime)?;
+    write_atomic(path, text.as_bytes())
+}
+
 /// The process' interrupt flag: raised by the first Ctrl-C (or SIGTERM);
 /// a second one exits at once with code 130. Long commands check it between
 /// missions and stop with what is whole (docs/OUTPUT.md, "Interruption").

@@ -1,7 +1,7 @@
 //! `naps mission`: fly and replay one mission.
 
 use super::Failure;
-use super::common::{load_config, write_atomic};
+use super::common::{load_config, write_atomic, write_json};
 use naps_experiment::Estimator;
 use naps_experiment::mission::{fly, fly_live};
 use naps_experiment::replay::{ReplayData, ReplayOptions};
@@ -106,8 +106,7 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         record.ml_terms.mahalanobis, record.ml_terms.matches, record.ml_terms.negative, record.detections
     );
     if let Some(path) = &args.trace {
-        let text = serde_json::to_string_pretty(&trace).map_err(Failure::runtime)?;
-        write_atomic(path, text.as_bytes())?;
+        write_json(path, &trace)?;
         println!("  trace written to {}", path.display());
     }
     // One title for the picture and the replay.

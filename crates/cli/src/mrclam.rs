@@ -1,7 +1,7 @@
 //! `naps mrclam`: the UTIAS MRCLAM datasets (real data) — calibrate the camera,
 //! check its detection models, fly the estimators.
 use super::Failure;
-use super::common::write_atomic;
+use super::common::{write_atomic, write_json};
 use naps_experiment::realdata::{self, DetectionSet, MapChange, RealDataOptions, RealEstimator};
 use naps_mrclam::{CalibrateOptions, DATASET6_PROFILE, Dataset, MrclamError, SensorProfile, calibrate};
 use std::path::PathBuf;
@@ -244,8 +244,7 @@ fn run_reliability(a: ReliabilityArgs) -> Result<(), Failure> {
         println!("diagram:  {}", path.display());
     }
     if let Some(path) = &a.json {
-        let text = serde_json::to_string_pretty(&r).map_err(Failure::runtime)?;
-        write_atomic(path, text.as_bytes())?;
+        write_json(path, &r)?;
         println!("report:   {}", path.display());
     }
     Ok(())
@@ -309,8 +308,7 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
         println!("pictures: {} in {}", report.pictures.len(), a.svg_dir.display());
     }
     if let Some(path) = &a.json {
-        let text = serde_json::to_string_pretty(&report).map_err(Failure::runtime)?;
-        write_atomic(path, text.as_bytes())?;
+        write_json(path, &report)?;
         println!("report:   {}", path.display());
     }
     Ok(())
