@@ -28,6 +28,7 @@ mod merge;
 mod mission;
 mod mrclam;
 mod ni;
+mod regime;
 mod run;
 mod sweep;
 mod world;
@@ -89,6 +90,8 @@ enum Command {
     Merge(merge::Args),
     /// Toggle modelling choices one at a time and measure what each moves (paired).
     Ablate(ablate::Args),
+    /// Where NI pays: regime maps, the compute-matched front and why missions fail, from sweeps' records.
+    Regime(regime::Args),
     /// Real data: read a UTIAS MRCLAM dataset and calibrate its camera against the ground truth.
     Mrclam(mrclam::Args),
 }
@@ -115,6 +118,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => sweep::run(args),
         Command::Merge(args) => merge::run(args),
         Command::Mrclam(args) => mrclam::run(args),
+        Command::Regime(args) => regime::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -21,6 +21,9 @@
 //! - [`render`] and [`svg`]: pictures (Figure 4-1, mission replays, plots).
 //! - [`atomic`]: output files written whole or not at all, devices and
 //!   FIFOs in place.
+//! - [`regime`]: where negative information pays — regime maps (NAPS − POS over a 2-D grid
+//!   of situations), the compute-matched front (success against CPU, paired differences at
+//!   equal cost) and the failure taxonomy, all from the sweeps' per-mission records.
 //! - [`replay`]: the interactive replay of one mission, a self-contained
 //!   HTML page with every live hypothesis at every step
 //!   ([`mission::fly_live`] records them).
@@ -37,6 +40,7 @@ pub mod atomic;
 pub mod estimator;
 pub mod mission;
 pub mod realdata;
+pub mod regime;
 pub mod render;
 pub mod replay;
 pub mod run;

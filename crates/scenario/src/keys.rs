@@ -364,7 +364,7 @@ impl Config {
                 "mission",
                 "survey_overshoot",
                 float(m.survey_overshoot),
-                "× spacing, how far the survey leaves the field north and south; the nominal start is as far south [thesis §4.1.1; docs/MODEL.md]",
+                "× spacing, how far the survey leaves the field north and south; the nominal start is as far south [choice] docs/MODEL.md: the thesis gives no distance (Fig. 4-1 shows the path leaving the field)",
             ),
             k(
                 "mission",
