@@ -5,7 +5,7 @@
 //! 2. Builds the release `naps` binary and measures missions per second per
 //!    scorer with `naps run` on one thread (`RAYON_NUM_THREADS=1`) and on
 //!    all cores (wall time of the process).
-//! 3. Runs the example `mission_timings` (`crates/experiment/examples/`),
+//! 3. Runs the example `mission_timings` (`crates/devsupport/examples/`),
 //!    which times every mission alone on one thread: median, mean, p90, max
 //!    per scorer over the baseline missions, and the mean cost per mission at
 //!    every point and series of the six thesis sweeps (the thesis' §4.2–4.3, docs/RESULTS.md).
@@ -383,7 +383,7 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
             "--release",
             "-q",
             "-p",
-            "naps-experiment",
+            "naps-devsupport",
             "--example",
             "mission_timings",
             "--",

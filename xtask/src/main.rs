@@ -15,6 +15,11 @@ mod doc_commands;
 #[cfg(test)]
 #[path = "../../crates/cli/tests/support/doc_commands.rs"]
 mod doc_extract;
+/// The names in a sweep's output directory (naps-sweep's one copy; xtask
+/// depends on no NAPS crate, so it compiles the dependency-free file).
+#[allow(dead_code)]
+#[path = "../../crates/sweep/src/layout.rs"]
+mod layout;
 mod package;
 mod reproduce;
 mod stress;

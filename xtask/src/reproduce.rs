@@ -12,6 +12,7 @@
 //!    the start time. Each figure's entry is kept in `DIR/.manifest/`, so a
 //!    run of one figure (`--figure 4-4`) updates its entry and keeps the others.
 
+use crate::layout;
 use crate::util::{
     Failure, build_naps, human_duration, iso8601_utc, json_string, output_of, target_dir, workspace_root,
 };
@@ -283,7 +284,8 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
         }
         let wall = t.elapsed().as_secs_f64();
         done += f.flights;
-        let info_path = o.out.join(format!("{}.json", f.stem));
+        let [.., info_name] = layout::output_names(&f.stem);
+        let info_path = o.out.join(info_name);
         let info = std::fs::read_to_string(&info_path)
             .map_err(|e| Failure::runtime(format!("cannot read '{}': {e}", info_path.display())))?;
         let rel = format!("fixtures/figures/{}.toml", f.stem);
@@ -298,11 +300,7 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
             json_string(&rel),
             json_string(&command),
             json_string(&mode),
-            ["csv", "svg", "missions.csv", "json"]
-                .iter()
-                .map(|ext| json_string(&format!("{}.{ext}", f.stem)))
-                .collect::<Vec<_>>()
-                .join(", "),
+            layout::output_names(&f.stem).iter().map(|name| json_string(name)).collect::<Vec<_>>().join(", "),
             f.flights,
             json_string(&global.started),
             json_string(&global.git_revision),
@@ -345,8 +343,9 @@ fn interrupted(args: &[String], o: &Options, finished: &[Figure]) -> Failure {
     Failure {
         code: 130,
         message: format!(
-            "reproduce interrupted;{kept} every finished point is kept in {}/.points. Finish with: cargo xtask reproduce {}",
+            "reproduce interrupted;{kept} every finished point is kept in {}/{}. Finish with: cargo xtask reproduce {}",
             o.out.display(),
+            layout::POINTS_DIR,
             again.join(" ")
         ),
     }

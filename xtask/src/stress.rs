@@ -3,7 +3,7 @@
 //! of every mission record is finite and counts every diagnostic of the tree.
 //!
 //! xtask uses only the standard library, so the mission loop lives in the
-//! example `crates/experiment/examples/stress.rs` (rayon-parallel); this task
+//! example `crates/devsupport/examples/stress.rs` (rayon-parallel); this task
 //! builds it in release mode, runs it with the options given, streams its
 //! report, and passes on its verdict (exit code 1 when any mission panicked,
 //! failed or produced a non-finite number).
@@ -74,7 +74,7 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
     let root = crate::util::workspace_root();
     let started = Instant::now();
     let status = Command::new(crate::util::cargo())
-        .args(["run", "--quiet", "--release", "-p", "naps-experiment", "--example", "stress", "--"])
+        .args(["run", "--quiet", "--release", "-p", "naps-devsupport", "--example", "stress", "--"])
         .args(&forwarded)
         .current_dir(&root)
         .status()

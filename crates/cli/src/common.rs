@@ -3,8 +3,8 @@
 
 use super::Failure;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use naps_experiment::sweep::Sweep;
 use naps_scenario::Config;
+use naps_sweep::Sweep;
 use std::io::IsTerminal;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -1,9 +1,9 @@
 //! `naps merge`: combine the shards of sweeps into the outputs of one run.
 
 use super::Failure;
-use super::common::{guard_output, write_atomic};
+use super::common::guard_output;
 use super::sweep::print_summary;
-use naps_experiment::sweep::{ShardHeader, ShardInput, merge};
+use naps_sweep::{Shard, ShardHeader, ShardInput, SweepDir, is_shard_header, merge};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -35,13 +35,6 @@ pub(crate) struct Args {
     /// Replace the results of a different run (another configuration hash) in --out.
     #[arg(long)]
     force: bool,
-}
-
-/// Whether `name` looks like `NAME.shard-K-of-N.json`.
-fn is_shard_header(name: &str) -> bool {
-    name.strip_suffix(".json").and_then(|s| s.rsplit_once(".shard-")).is_some_and(|(_, tag)| {
-        tag.split_once("-of-").is_some_and(|(k, n)| k.parse::<u64>().is_ok() && n.parse::<u64>().is_ok())
-    })
 }
 
 fn read(path: &Path) -> Result<String, Failure> {
@@ -93,21 +86,14 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         .map_err(|e| Failure::runtime(format!("cannot create '{}': {e}", args.out.display())))?;
     for (figure, shards) in &groups {
         let (sweep, n, outputs) = merge(shards).map_err(Failure::config)?;
-        guard_output(&args.out.join(format!("{figure}.json")), &sweep, n, args.force)?;
-        let files = [
-            (format!("{figure}.csv"), &outputs.summary_csv),
-            (format!("{figure}.svg"), &outputs.svg),
-            (format!("{figure}.missions.csv"), &outputs.missions_csv),
-            (format!("{figure}.json"), &outputs.info_json),
-        ];
-        for (name, text) in files {
-            write_atomic(&args.out.join(name), text.as_bytes())?;
-        }
+        let dir = SweepDir::named(&args.out, figure, Shard::WHOLE);
+        guard_output(&dir.manifest(), &sweep, n, args.force)?;
+        dir.write_outputs(&outputs).map_err(Failure::runtime)?;
         let mut tags: Vec<String> = shards.iter().map(|s| s.header.shard.to_string()).collect();
         tags.sort();
         println!("{figure}: merged {} shards ({})", shards.len(), tags.join(", "));
         print_summary(&sweep, n, &outputs.points);
-        println!("wrote {}/{figure}.{{csv,svg,missions.csv,json}}", args.out.display());
+        println!("wrote {}", dir.outputs_pattern());
     }
     Ok(())
 }

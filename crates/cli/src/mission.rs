@@ -4,8 +4,8 @@ use super::Failure;
 use super::common::{load_config, write_atomic, write_json};
 use naps_experiment::Estimator;
 use naps_experiment::mission::{fly, fly_live};
-use naps_experiment::replay::{ReplayData, ReplayOptions};
 use naps_experiment::tree_config::Prepared;
+use naps_plot::replay::{ReplayData, ReplayOptions};
 use naps_scenario::rng::MissionSeed;
 use naps_scenario::sample_world;
 use std::path::PathBuf;
@@ -118,7 +118,7 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         if record.success { "success" } else { "failure" }
     );
     if let Some(path) = &args.svg {
-        let svg = naps_experiment::render::mission_svg(&trace, &prep.config, &title);
+        let svg = naps_plot::render::mission_svg(&trace, &prep.config, &title);
         write_atomic(path, svg.as_bytes())?;
         println!("  picture written to {}", path.display());
     }
@@ -127,7 +127,7 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         let data =
             ReplayData::simulated(live, &prep.config, (args.seed, args.mission), &title, ReplayOptions::default())
                 .map_err(Failure::runtime)?;
-        let page = naps_experiment::replay::page::html(&data).map_err(Failure::runtime)?;
+        let page = naps_plot::replay::page::html(&data).map_err(Failure::runtime)?;
         write_atomic(path, page.as_bytes())?;
         println!("  replay written to {} ({} kB)", path.display(), page.len().div_ceil(1000));
     }

@@ -2,8 +2,8 @@
 //! check its detection models, fly the estimators.
 use super::Failure;
 use super::common::{write_atomic, write_json};
-use naps_experiment::realdata::{self, DetectionSet, MapChange, RealDataOptions, RealEstimator};
 use naps_mrclam::{CalibrateOptions, DATASET6_PROFILE, Dataset, MrclamError, SensorProfile, calibrate};
+use naps_realdata::{self as realdata, DetectionSet, MapChange, RealDataOptions, RealEstimator};
 use std::path::PathBuf;
 
 /// The help text after the subcommands of `naps mrclam`.
@@ -286,8 +286,7 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
         ..RealDataOptions::default()
     };
     let t = std::time::Instant::now();
-    let report = realdata::run(&data, &profile, &options, Some(&naps_experiment::realdata::pd::model))
-        .map_err(realdata_failure)?;
+    let report = realdata::run(&data, &profile, &options, Some(&naps_realdata::pd::model)).map_err(realdata_failure)?;
     let wall = t.elapsed().as_secs_f64();
     print!("{}", report.table());
     let runs = report.rows.iter().map(|r| r.run).max().map_or(0, |m| m + 1);

@@ -1,12 +1,10 @@
 //! `naps sweep`: one thesis figure — a parameter sweep of paired missions.
 
 use super::Failure;
-use super::common::{guard_output, interrupt_flag, progress_bar, write_atomic};
-use naps_experiment::sweep::{
-    CacheUse, FlightCache, MissionRow, PointSummary, Shard, Sweep, SweepError, missions_csv, parse_missions_csv,
-};
+use super::common::{guard_output, interrupt_flag, progress_bar};
+use indicatif::ProgressBar;
+use naps_sweep::{Finished, FlightCache, PointSummary, Progress, RunRequest, Shard, Sweep, SweepDir, SweepError};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 const AFTER_HELP: &str = "\
@@ -87,15 +85,6 @@ pub(crate) struct Args {
     flight_cache: Option<PathBuf>,
 }
 
-/// The checkpoint file of `point`.
-fn checkpoint(dir: &Path, point: usize, shard: Shard) -> PathBuf {
-    if shard.is_whole() {
-        dir.join(format!("point-{point:02}.missions.csv"))
-    } else {
-        dir.join(format!("point-{point:02}.{}.missions.csv", shard.tag()))
-    }
-}
-
 pub(crate) fn run(args: Args) -> Result<(), Failure> {
     let sweep = Sweep::from_file(&args.file).map_err(Failure::config)?;
     let n = match (args.missions, args.quick) {
@@ -139,78 +128,40 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         println!("missions {flights}");
         return Ok(());
     }
-    let manifest = if shard.is_whole() {
-        args.out.join(format!("{}.json", sweep.name))
-    } else {
-        args.out.join(format!("{}.json", sweep.shard_stem(shard)))
-    };
-    guard_output(&manifest, &sweep, n, args.force)?;
+    let dir = SweepDir::new(&args.out, &sweep, shard);
+    guard_output(&dir.manifest(), &sweep, n, args.force)?;
     let stop = interrupt_flag();
-    let points_dir = args.out.join(".points").join(&sweep.name);
-    std::fs::create_dir_all(&points_dir)
-        .map_err(|e| Failure::runtime(format!("cannot create '{}': {e}", points_dir.display())))?;
-
     let cache = args.flight_cache.as_deref().map(FlightCache::new).transpose().map_err(Failure::runtime)?;
-    let mut cache_use = CacheUse::default();
     let started = Instant::now();
-    let bar = progress_bar(flights, &sweep.name);
-    let per_point_flights = sweep.flights(1, n, shard);
-    let mut rows_of: Vec<Option<Vec<MissionRow>>> = vec![None; all];
-    let mut resumed = 0usize;
-    let mut kept: Vec<usize> = Vec::new();
-    for (k, &point) in selected.iter().enumerate() {
-        if stop.load(Ordering::SeqCst) {
-            bar.finish_and_clear();
-            return Err(interrupted(&args, &points_dir, &kept, None));
+    let bar = Bar {
+        bar: progress_bar(flights, &sweep.name),
+        sweep: &sweep,
+        of: selected.len(),
+        per_point: sweep.flights(1, n, shard),
+    };
+    let request = RunRequest { n, points: selected.clone(), resume: args.resume };
+    let done = match sweep.run_resumable(&dir, &request, &bar, &stop, cache.as_ref()) {
+        Ok(done) => done,
+        Err(stopped) => {
+            bar.bar.finish_and_clear();
+            return Err(if stopped.interrupted() {
+                interrupted(&args, &dir, &stopped.kept, stopped.cause)
+            } else {
+                Failure::runtime(stopped.cause.map_or_else(String::new, |e| e.to_string()))
+            });
         }
-        let x = &sweep.points[point].x;
-        bar.set_message(format!("{} point {}/{} (x = {x})", sweep.name, k + 1, selected.len()));
-        let path = checkpoint(&points_dir, point, shard);
-        if args.resume && path.exists() {
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| Failure::runtime(format!("cannot read '{}': {e}", path.display())))?;
-            match sweep.read_point_file(point, n, shard, &text) {
-                Ok(rows) => {
-                    rows_of[point] = Some(rows);
-                    kept.push(point);
-                    resumed += 1;
-                    // Out of the count, so that the ETA is the remaining points'.
-                    bar.dec_length(per_point_flights);
-                    continue;
-                }
-                Err(why) => bar.suspend(|| eprintln!("{}: flying point {point} again: {why}", path.display())),
-            }
-        }
-        let rows = match sweep.run_point_cached(point, &missions, &|k| bar.inc(k), &stop, cache.as_ref()) {
-            Ok((rows, used)) => {
-                cache_use.flown += used.flown;
-                cache_use.reused += used.reused;
-                rows
-            }
-            Err(e @ SweepError::Interrupted { .. }) => {
-                bar.finish_and_clear();
-                return Err(interrupted(&args, &points_dir, &kept, Some(e)));
-            }
-            Err(e) => return Err(Failure::runtime(e)),
-        };
-        let text = sweep.point_file(point, n, shard, &rows).map_err(Failure::runtime)?;
-        write_atomic(&path, text.as_bytes())?;
-        // Read back what was written, so that every summary comes from the
-        // same text a resume or a merge would read.
-        let rows = parse_missions_csv(&text, &path.display().to_string()).map_err(Failure::runtime)?;
-        rows_of[point] = Some(rows);
-        kept.push(point);
-    }
-    bar.finish_and_clear();
+    };
+    bar.bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
+    let resumed = done.resumed;
     let mut note = if resumed > 0 { format!(", {resumed} points resumed") } else { String::new() };
     if let Some(c) = &cache {
-        note.push_str(&format!(", {} flights reused from {}", cache_use.reused, c.dir().display()));
+        note.push_str(&format!(", {} flights reused from {}", done.cache_use.reused, c.dir().display()));
     }
     eprintln!(
         "{}: {} missions in {wall:.1} s on {} threads{note}",
         sweep.name,
-        flights - per_point_flights * resumed as u64 - cache_use.reused,
+        flights - bar.per_point * resumed as u64 - done.cache_use.reused,
         rayon::current_num_threads()
     );
     if selected.len() < all {
@@ -218,40 +169,50 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
             "{}: points {} done (kept in {}); finish with: {}",
             sweep.name,
             selected.iter().map(ToString::to_string).collect::<Vec<_>>().join(","),
-            points_dir.display(),
+            dir.points_dir().display(),
             resume_command(&args)
         );
         return Ok(());
     }
-    let rows: Vec<MissionRow> = rows_of.into_iter().flatten().flatten().collect();
-    if shard.is_whole() {
-        let outputs = sweep.outputs(n, rows).map_err(Failure::runtime)?;
-        let files = [
-            (format!("{}.csv", sweep.name), &outputs.summary_csv),
-            (format!("{}.svg", sweep.name), &outputs.svg),
-            (format!("{}.missions.csv", sweep.name), &outputs.missions_csv),
-            (format!("{}.json", sweep.name), &outputs.info_json),
-        ];
-        for (name, text) in files {
-            write_atomic(&args.out.join(name), text.as_bytes())?;
+    match dir.finish(&sweep, n, done.into_rows()).map_err(Failure::runtime)? {
+        Finished::Whole(outputs) => {
+            print_summary(&sweep, n, &outputs.points);
+            println!("wrote {}", dir.outputs_pattern());
         }
-        print_summary(&sweep, n, &outputs.points);
-        println!("wrote {}/{}.{{csv,svg,missions.csv,json}}", args.out.display(), sweep.name);
-    } else {
-        let stem = sweep.shard_stem(shard);
-        let csv = missions_csv(&rows).map_err(Failure::runtime)?;
-        let header = sweep.shard_header(n, shard, rows.len() as u64);
-        let json = serde_json::to_string_pretty(&header).map_err(Failure::runtime)? + "\n";
-        write_atomic(&args.out.join(format!("{stem}.missions.csv")), csv.as_bytes())?;
-        write_atomic(&args.out.join(format!("{stem}.json")), json.as_bytes())?;
-        println!(
-            "{}: shard {shard}, {} rows; wrote {}/{stem}.{{missions.csv,json}}; combine the shards with `naps merge DIR... --out DIR`",
+        Finished::Shard { rows } => println!(
+            "{}: shard {shard}, {rows} rows; wrote {}; combine the shards with `naps merge DIR... --out DIR`",
             sweep.name,
-            rows.len(),
-            args.out.display()
-        );
+            dir.outputs_pattern()
+        ),
     }
     Ok(())
+}
+
+/// The progress bar of a sweep, told by the library's resumable run.
+struct Bar<'a> {
+    bar: ProgressBar,
+    sweep: &'a Sweep,
+    /// Points selected.
+    of: usize,
+    /// Flights per point.
+    per_point: u64,
+}
+
+impl Progress for Bar<'_> {
+    fn point(&self, k: usize, point: usize) {
+        let x = &self.sweep.points[point].x;
+        self.bar.set_message(format!("{} point {}/{} (x = {x})", self.sweep.name, k + 1, self.of));
+    }
+    fn resumed(&self, _point: usize) {
+        // Out of the count, so that the ETA is the remaining points'.
+        self.bar.dec_length(self.per_point);
+    }
+    fn refly(&self, path: &Path, point: usize, why: &str) {
+        self.bar.suspend(|| eprintln!("{}: flying point {point} again: {why}", path.display()));
+    }
+    fn flown(&self, k: u64) {
+        self.bar.inc(k);
+    }
 }
 
 /// The command that finishes this run: the same file, output, n and shard, with --resume.
@@ -274,14 +235,14 @@ fn resume_command(args: &Args) -> String {
 
 /// The failure of an interrupted sweep (exit code 130): what was kept, what
 /// was discarded, and how to finish.
-fn interrupted(args: &Args, points_dir: &Path, kept: &[usize], during: Option<SweepError>) -> Failure {
+fn interrupted(args: &Args, dir: &SweepDir, kept: &[usize], during: Option<SweepError>) -> Failure {
     let kept_text = if kept.is_empty() {
         "no point was finished".to_string()
     } else {
         format!(
             "{} finished point(s) kept in {} (points {})",
             kept.len(),
-            points_dir.display(),
+            dir.points_dir().display(),
             kept.iter().map(ToString::to_string).collect::<Vec<_>>().join(",")
         )
     };

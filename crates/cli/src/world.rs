@@ -1,7 +1,7 @@
 //! `naps world`: sample one world, print its summary, optionally draw it.
 use super::Failure;
 use super::common::write_atomic;
-use naps_experiment::render::world_svg;
+use naps_plot::render::world_svg;
 use naps_scenario::{Compass8, Config, Ingress, MissionSeed, World, sample_world, survey_length};
 use std::path::PathBuf;
 

@@ -43,7 +43,7 @@
 
 /// The allocator of the `naps` binary, so that the timings measure what it runs.
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: naps_devsupport::Allocator = naps_devsupport::Allocator;
 
 use naps_ekf::{Pairing, SlamState};
 use naps_experiment::mission::{Flight, fly};
@@ -54,13 +54,10 @@ use naps_scenario::{Config, MissionSeed, sample_world};
 use std::fmt::Write as _;
 use std::hint::black_box;
 
-#[path = "../benches/support/cpu_clock.rs"]
-mod cpu_clock;
 use cpu_clock::thread_cpu_ns;
-#[path = "support/git.rs"]
-mod git;
-#[path = "../../ekf/benches/support/state.rs"]
-mod state;
+use naps_devsupport::cpu_clock;
+use naps_devsupport::ekf_state as state;
+use naps_devsupport::git;
 
 /// Timed dense costs (ns) at a grid of state dimensions.
 struct DenseCosts {

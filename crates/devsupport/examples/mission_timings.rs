@@ -41,7 +41,7 @@
 
 /// The allocator of the `naps` binary, so that the timings measure what it runs.
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: naps_devsupport::Allocator = naps_devsupport::Allocator;
 
 use naps_experiment::mission::fly;
 use naps_experiment::tree_config::Prepared;
@@ -49,9 +49,8 @@ use naps_hypotheses::Scorer;
 use naps_scenario::{Config, MissionSeed, NiMethod, Plan, sample_world};
 use serde_json::{Value, json};
 
-#[path = "../benches/support/cpu_clock.rs"]
-mod cpu_clock;
 use cpu_clock::thread_cpu_ns;
+use naps_devsupport::cpu_clock;
 use std::time::Instant;
 
 /// A series: a scorer and a NI method.
@@ -250,8 +249,7 @@ fn sweeps(base: &Config) -> Vec<(&'static str, &'static str, u64, Vec<Point>)> {
     out
 }
 
-#[path = "support/git.rs"]
-mod git;
+use naps_devsupport::git;
 
 /// `NAPS_COMMIT` when set (a report of an exported tree), else the checkout's commit.
 fn git_commit() -> String {

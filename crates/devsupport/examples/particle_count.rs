@@ -18,7 +18,7 @@
 #![allow(clippy::unwrap_used)]
 
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: naps_devsupport::Allocator = naps_devsupport::Allocator;
 
 use naps_experiment::Estimator;
 use naps_experiment::mission::Flight;

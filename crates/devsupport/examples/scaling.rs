@@ -30,19 +30,18 @@
 
 /// The allocator of the `naps` binary, so that the timings measure what it runs.
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: naps_devsupport::Allocator = naps_devsupport::Allocator;
 
 use naps_experiment::mission::fly;
-use naps_experiment::svg::{LineChart, Series, XAxis};
 use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::Scorer;
+use naps_plot::svg::{LineChart, Series, XAxis};
 use naps_scenario::{Config, MissionSeed, sample_world};
 use std::fmt::Write as _;
 use std::time::Instant;
 
-#[path = "../benches/support/cpu_clock.rs"]
-mod cpu_clock;
 use cpu_clock::thread_cpu_ns;
+use naps_devsupport::cpu_clock;
 
 /// The median and a distribution-free 95 % interval for it (order statistics
 /// at ranks n/2 ∓ 1.96·√n/2) of `values`.
@@ -125,7 +124,7 @@ fn chart(cases: &[Case], sweep: &str, title: &str, x_label: &str, note: &str) ->
         let of = || cases.iter().filter(move |c| c.sweep == sweep && c.scorer == s);
         series.push(Series {
             name: format!("{}: median CPU ms per mission", s.name().to_uppercase()),
-            color: Some(naps_experiment::svg::PALETTE[i].to_string()),
+            color: Some(naps_plot::svg::PALETTE[i].to_string()),
             marker: None,
             points: of()
                 .map(|c| {
@@ -136,8 +135,8 @@ fn chart(cases: &[Case], sweep: &str, title: &str, x_label: &str, note: &str) ->
         });
         series.push(Series {
             name: format!("{}: CPU ms per step × 100", s.name().to_uppercase()),
-            color: Some(naps_experiment::svg::PALETTE[i].to_string()),
-            marker: Some(naps_experiment::svg::Marker::Ring),
+            color: Some(naps_plot::svg::PALETTE[i].to_string()),
+            marker: Some(naps_plot::svg::Marker::Ring),
             points: of().map(|c| (c.x, 100.0 * c.cpu_per_step(), 0.0)).collect(),
         });
     }
@@ -155,9 +154,8 @@ fn chart(cases: &[Case], sweep: &str, title: &str, x_label: &str, note: &str) ->
     .render(760.0, 460.0)
 }
 
-#[path = "support/git.rs"]
-mod git;
 use git::git_commit;
+use naps_devsupport::git;
 
 fn main() {
     let mut missions = 50u64;

@@ -7,10 +7,8 @@
 //! machine the two agree; on a loaded one the CPU time is the reproducible
 //! number (cache and memory-bandwidth contention still inflate it somewhat).
 //!
-//! Included with `#[path]` by the benchmarks and timing examples of several
-//! crates (one copy of the code); needs the `rustix` dev-dependency with its
-//! `time` feature.
-#![allow(dead_code)]
+//! Used by the benchmarks and timing examples of several crates (one copy
+//! of the code, through the `naps-devsupport` dev-dependency).
 
 use rustix::time::{ClockId, clock_gettime};
 

@@ -1,7 +1,6 @@
 //! A criterion [`Measurement`] of the thread's CPU time (see `cpu_clock.rs`):
 //! the benchmarks of the workspace use it unless `NAPS_BENCH_CLOCK=wall`.
 //! Values are nanoseconds, printed like criterion's wall time.
-#![allow(dead_code)]
 
 use criterion::Throughput;
 use criterion::measurement::{Measurement, ValueFormatter};
@@ -77,17 +76,18 @@ impl Measurement for ThreadCpu {
 
 /// Runs the benchmark functions `targets` (each generic over the
 /// measurement) with the clock of `NAPS_BENCH_CLOCK` and prints the summary.
-/// (Include this module with `#[macro_use]`, and `cpu_clock.rs` as `cpu_clock`.)
+/// (`use naps_devsupport::naps_bench_main;` in a bench with `harness = false`.)
+#[macro_export]
 macro_rules! naps_bench_main {
     ($($target:path),+ $(,)?) => {
         fn main() {
             eprintln!("timing with the {} clock (NAPS_BENCH_CLOCK=wall|cpu)", $crate::cpu_clock::clock_name());
             if $crate::cpu_clock::use_wall_clock() {
-                let mut c = criterion::Criterion::default().configure_from_args();
+                let mut c = $crate::criterion::Criterion::default().configure_from_args();
                 $($target(&mut c);)+
                 c.final_summary();
             } else {
-                let mut c = criterion::Criterion::default()
+                let mut c = $crate::criterion::Criterion::default()
                     .with_measurement($crate::criterion_cpu::ThreadCpu)
                     .configure_from_args();
                 $($target(&mut c);)+

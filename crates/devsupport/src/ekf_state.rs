@@ -1,6 +1,9 @@
 //! The EKF state the benchmarks time, shared by `benches/ekf.rs` and
 //! `examples/update_timing.rs` (the filterpy comparison), so that both time
-//! the very same numbers. Included with `#[path]`.
+//! the very same numbers (and the `covariance_options` tool).
+
+// A fixed, known-good state for timing: a failure here is a bug of the benchmark itself.
+#![allow(clippy::unwrap_used)]
 
 use naps_ekf::{Pairing, SlamState};
 use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Vec2};
@@ -19,10 +22,12 @@ impl Fixed {
     }
 }
 
+/// The measurement noise of the timed updates (3 cm, 0.125°).
 pub fn noise() -> Mat2 {
     Mat2::new(0.03f64.powi(2), 0.0, 0.0, 0.125f64.to_radians().powi(2))
 }
 
+/// The odometry noise of the timed predictions.
 pub fn odometry() -> Mat3 {
     Mat3::from_diagonal(&nalgebra::Vector3::new(0.01, 0.01, 1.0f64.to_radians().powi(2)))
 }

@@ -1,5 +1,5 @@
 //! The source state a timing example reports, shared by `mission_timings` and
-//! `scaling` (included with `#[path]`).
+//! `scaling` (and `covariance_options`).
 
 /// The short commit, with `+dirty` when tracked files have changes, or
 /// `unknown` outside a git checkout.

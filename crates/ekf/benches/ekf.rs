@@ -28,23 +28,18 @@
 //! `NAPS_BENCH_CLOCK=wall` for wall time.
 #![allow(clippy::unwrap_used)]
 
-#[path = "../../experiment/benches/support/cpu_clock.rs"]
-mod cpu_clock;
-#[macro_use]
-#[path = "../../experiment/benches/support/criterion_cpu.rs"]
-mod criterion_cpu;
+use naps_devsupport::naps_bench_main;
 
 /// The allocator of the `naps` binary, so that the timings measure what it runs.
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: naps_devsupport::Allocator = naps_devsupport::Allocator;
 
 use criterion::{BatchSize, BenchmarkId, Criterion, measurement::Measurement};
 use naps_ekf::{Pairing, SlamState};
 use naps_geometry::{Pose2, RangeBearing};
 use std::hint::black_box;
 
-#[path = "support/state.rs"]
-mod state;
+use naps_devsupport::ekf_state as state;
 use state::{build_state, noise, odometry};
 
 /// One or two pairings against `s`: the predicted measurements of features

@@ -23,18 +23,16 @@
 
 /// The allocator of the `naps` binary, so that the timings measure what it runs.
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: naps_devsupport::Allocator = naps_devsupport::Allocator;
 
 use naps_ekf::{Pairing, SlamState};
 use naps_geometry::RangeBearing;
 use std::hint::black_box;
 
-#[path = "../../experiment/benches/support/cpu_clock.rs"]
-mod cpu_clock;
 use cpu_clock::thread_cpu_ns;
+use naps_devsupport::cpu_clock;
 
-#[path = "../benches/support/state.rs"]
-mod state;
+use naps_devsupport::ekf_state as state;
 use state::{build_state, noise};
 
 /// The fastest over `batches` of the mean thread CPU time per call of `f`

@@ -19,15 +19,11 @@
 //! `NAPS_BENCH_CLOCK=wall` for wall time.
 #![allow(clippy::unwrap_used)]
 
-#[path = "support/cpu_clock.rs"]
-mod cpu_clock;
-#[macro_use]
-#[path = "support/criterion_cpu.rs"]
-mod criterion_cpu;
+use naps_devsupport::naps_bench_main;
 
 /// The allocator of the `naps` binary, so that the timings measure what it runs.
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: naps_devsupport::Allocator = naps_devsupport::Allocator;
 
 use criterion::{Criterion, SamplingMode, measurement::Measurement};
 use naps_experiment::mission::fly;

@@ -1,29 +1,38 @@
-//! # naps-experiment — missions, paired Monte Carlo runs, figures
+//! # naps-experiment — the mission loop for every estimator
 //!
 //! This crate flies the thesis' experiment [4.1]: a simulated AUV, a true
-//! world sampled by `naps-scenario`, a hypothesis tree from `naps-hypotheses`
-//! steering it, and the statistics that say whether NAPS re-acquires the
-//! target more often than POS.
+//! world sampled by `naps-scenario`, an estimator steering it — the
+//! hypothesis tree of `naps-hypotheses` under a scorer, a single-hypothesis
+//! baseline of `naps-baselines`, or a particle filter of `naps-particle` —
+//! and the statistics that say whether NAPS re-acquires the target more
+//! often than POS.
 //!
 //! - [`mission`]: one mission — the simulator (truth, odometry noise, the
 //!   sonar with its visibility and noise), the ML-driven control loop, the
 //!   three capture plans, the seek phase, the success test — and its
 //!   [`mission::MissionRecord`] (success, final distance, hypotheses, whether
-//!   the true association history survived, the ML's score terms).
-//! - [`estimator`]: what flies a mission — the tree under a scorer, or a
-//!   single-hypothesis baseline (nearest neighbour, JCBB).
-//! - [`run`]: N missions per scorer on the *same* worlds (paired seeds), in
-//!   parallel with rayon, summarised in mission order.
+//!   the true association history survived, the ML's score terms);
+//!   [`mission::fly_live`] records every live hypothesis per step.
+//! - [`mission::Navigator`]: the estimator seam (an API boundary): every
+//!   estimator is stepped and asked through it, by the mission loop and by
+//!   the recorded-data experiment (`naps-realdata`).
+//! - [`estimator`]: what flies a mission — the tree under a scorer (`pos`,
+//!   `naps`, `ums`), nearest neighbour or JCBB on one EKF, a particle filter
+//!   without or with negative information (`pf`, `pf_naps`).
+//! - [`run`]: N missions per estimator on the *same* worlds (paired seeds),
+//!   in parallel with rayon, summarised in mission order.
 //! - [`stats`]: proportions with Wilson intervals, paired differences,
 //!   McNemar's exact test.
-//! - [`tree_config`]: from a scenario configuration to the tree's, with the
-//!   costly shared parts (the Monte Carlo point set) built once per run.
-//! - [`render`] and [`svg`]: pictures (Figure 4-1, mission replays, plots).
+//! - [`tree_config`]: from a scenario configuration to the tree's (and the
+//!   particle filter's and baselines'), with the costly shared parts (the
+//!   Monte Carlo point set) built once per run.
 //! - [`atomic`]: output files written whole or not at all, devices and
 //!   FIFOs in place.
-//! - [`replay`]: the interactive replay of one mission, a self-contained
-//!   HTML page with every live hypothesis at every step
-//!   ([`mission::fly_live`] records them).
+//!
+//! Around it: `naps-sweep` (figure sweeps, their files, ablations),
+//! `naps-realdata` (the MRCLAM experiment) and `naps-plot` (SVG figures,
+//! mission pictures, the HTML replay) each depend on this crate, never the
+//! other way round.
 //!
 //! ## Determinism
 //!
@@ -32,17 +41,11 @@
 //! its seed (see `naps_scenario::rng`), and a fixed number of draws is taken
 //! per step, so results are the same bytes for any number of threads.
 
-pub mod ablation;
 pub mod atomic;
 pub mod estimator;
 pub mod mission;
-pub mod realdata;
-pub mod render;
-pub mod replay;
 pub mod run;
 pub mod stats;
-pub mod svg;
-pub mod sweep;
 pub mod tree_config;
 
 /// The README's example, compiled and run as a doctest.

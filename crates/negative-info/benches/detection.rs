@@ -7,12 +7,11 @@
 //! case, the median over 31 batches of the time per call (thread CPU time,
 //! `NAPS_BENCH_CLOCK=wall` for wall time).
 
-#[path = "../../experiment/benches/support/cpu_clock.rs"]
-mod cpu_clock;
+use naps_devsupport::cpu_clock;
 
 /// The allocator of the `naps` binary, so that the timings measure what it runs.
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: naps_devsupport::Allocator = naps_devsupport::Allocator;
 
 use naps_geometry::{Gaussian2, Mat2, Sector, Vec2};
 use naps_negative_info::{

@@ -6,15 +6,11 @@
 //! Timed with the thread's CPU time (`benches/support` of naps-experiment);
 //! `NAPS_BENCH_CLOCK=wall` for wall time.
 
-#[path = "../../experiment/benches/support/cpu_clock.rs"]
-mod cpu_clock;
-#[macro_use]
-#[path = "../../experiment/benches/support/criterion_cpu.rs"]
-mod criterion_cpu;
+use naps_devsupport::naps_bench_main;
 
 /// The allocator of the `naps` binary, so that the timings measure what it runs.
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: naps_devsupport::Allocator = naps_devsupport::Allocator;
 
 use criterion::{Criterion, measurement::Measurement};
 use naps_geometry::{Gaussian2, Mat2, Pose2, Sector, Vec2};

@@ -1,8 +1,8 @@
 //! Pictures of worlds: Figure 4-1 of the thesis ("typical a priori
 //! simulation setup") for any sampled [`World`].
 
-use crate::mission::Trace;
 use crate::svg::{Anchor, Canvas, LegendEntry, Margins, Marker, Style};
+use naps_experiment::mission::Trace;
 use naps_geometry::{Gaussian2, Vec2, chi2_quantile};
 use naps_scenario::{Config, World, survey_corners};
 

@@ -5,9 +5,9 @@
 
 use super::setup::{Draw, Segment, Truth, kept, odometry_cov};
 use super::{RealDataError, RealEstimator};
-use crate::mission::{Navigator, StepFailure};
-use crate::tree_config::Prepared;
 use naps_ekf::{Pairing, SlamState};
+use naps_experiment::mission::{Navigator, StepFailure};
+use naps_experiment::tree_config::Prepared;
 use naps_geometry::{Pose2, RangeBearing};
 use naps_hypotheses::{Association, Scan, TreeConfig};
 use naps_mrclam::{EstimatorInput, SensorProfile};
@@ -251,5 +251,5 @@ fn dead_reckoning(input: &EstimatorInput, segment: &Segment, draw: &Draw) -> Flo
 }
 
 fn ekf(e: naps_ekf::EkfError) -> RealDataError {
-    RealDataError::Experiment(Box::new(crate::ExperimentError::Tree(naps_hypotheses::TreeError::from(e))))
+    RealDataError::Experiment(Box::new(naps_experiment::ExperimentError::Tree(naps_hypotheses::TreeError::from(e))))
 }

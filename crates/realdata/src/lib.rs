@@ -1,3 +1,5 @@
+//! # naps-realdata — the estimators on recorded data (MRCLAM)
+//!
 //! Recorded data: the estimators of the mission loop on a real robot's log
 //! (the UTIAS MRCLAM datasets, `naps-mrclam`), with the association scored
 //! against the barcodes and the pose against the Vicon ground truth.
@@ -42,8 +44,8 @@ pub mod report;
 pub mod score;
 pub mod setup;
 
-use crate::Estimator;
-use crate::tree_config::Prepared;
+use naps_experiment::Estimator;
+use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::TreeConfig;
 use naps_mrclam::{Dataset, FrameOptions, MrclamError, SensorProfile, split};
 use naps_scenario::Config;
@@ -61,7 +63,7 @@ pub enum RealDataError {
     Mrclam(#[from] MrclamError),
     /// An estimator failed (not numerically: a bug or a bad configuration).
     #[error(transparent)]
-    Experiment(Box<crate::ExperimentError>),
+    Experiment(Box<naps_experiment::ExperimentError>),
     /// A robot asked for that the dataset does not have.
     #[error("robot {robot} is not in the dataset")]
     NoRobot {
@@ -86,8 +88,8 @@ pub enum RealDataError {
     },
 }
 
-impl From<crate::ExperimentError> for RealDataError {
-    fn from(e: crate::ExperimentError) -> Self {
+impl From<naps_experiment::ExperimentError> for RealDataError {
+    fn from(e: naps_experiment::ExperimentError) -> Self {
         RealDataError::Experiment(Box::new(e))
     }
 }

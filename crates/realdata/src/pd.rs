@@ -12,7 +12,7 @@
 //! measured misses instead of independent frames.
 
 use super::RealDataError;
-use crate::tree_config::Prepared;
+use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::{NiMethod, TreeConfig};
 use naps_mrclam::SensorProfile;
 use naps_mrclam::profile::DetectionTable as Counts;
@@ -24,7 +24,7 @@ use std::sync::Arc;
 pub const MIN_CELL_N: u64 = 30;
 
 fn ni(e: naps_negative_info::NiError) -> RealDataError {
-    RealDataError::Experiment(Box::new(crate::ExperimentError::NegativeInfo(e)))
+    RealDataError::Experiment(Box::new(naps_experiment::ExperimentError::NegativeInfo(e)))
 }
 
 /// Edges `e` clipped to `[lo, hi]` with both ends inserted.

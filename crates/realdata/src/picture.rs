@@ -5,8 +5,8 @@
 use super::fly::{Assigned, Flown};
 use super::score::RunData;
 use super::setup::{Draw, Truth};
-use crate::svg::{Canvas, LegendEntry, Margins, Marker, Style};
 use naps_geometry::Pose2;
+use naps_plot::svg::{Canvas, LegendEntry, Margins, Marker, Style};
 
 /// What a detection was to the estimator.
 fn colour(a: Assigned, t: Truth, draw: &Draw) -> Option<&'static str> {

@@ -24,7 +24,7 @@
 use super::RealDataError;
 use super::pd;
 use super::setup::pooled_in_view;
-use crate::stats::Proportion;
+use naps_experiment::stats::Proportion;
 use naps_mrclam::{CalibrateOptions, Dataset, FrameOptions, SensorProfile, Subject, seen_from, split};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -222,7 +222,7 @@ impl Reliability {
                 m.model, m.mean_predicted, m.brier, m.log_loss
             );
             for (k, b) in m.bins.iter().enumerate().filter(|(_, b)| b.observed.n > 0) {
-                let (lo, hi) = b.observed.wilson(crate::stats::Z95);
+                let (lo, hi) = b.observed.wilson(naps_experiment::stats::Z95);
                 let _ = writeln!(
                     s,
                     "  [{:.1}, {:.1})  n {:>8}  predicted {:.3}  observed {:.3} [{:.3}, {:.3}]",
@@ -245,7 +245,7 @@ impl Reliability {
     /// bin (Wilson 95 % bars), one line per model, the diagonal for a
     /// calibrated model.
     pub fn svg(&self, title: &str) -> String {
-        use crate::svg::{LineChart, Marker, Series, XAxis};
+        use naps_plot::svg::{LineChart, Marker, Series, XAxis};
         let mut series = vec![Series {
             name: "calibrated (observed = predicted)".into(),
             color: Some("#999999".into()),
@@ -258,7 +258,7 @@ impl Reliability {
                 .iter()
                 .filter(|b| b.observed.n > 0)
                 .map(|b| {
-                    let (lo, hi) = b.observed.wilson(crate::stats::Z95);
+                    let (lo, hi) = b.observed.wilson(naps_experiment::stats::Z95);
                     (b.predicted, b.observed.rate(), 0.5 * (hi - lo))
                 })
                 .collect();

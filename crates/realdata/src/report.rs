@@ -4,7 +4,7 @@
 
 use super::score::{Counts, RunScore};
 use super::{DetectionSet, MapChange, RealDataOptions, RealEstimator};
-use crate::stats::{MeanVar, PairedComparison, Proportion, Z95};
+use naps_experiment::stats::{MeanVar, PairedComparison, Proportion, Z95};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write;

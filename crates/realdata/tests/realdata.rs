@@ -4,11 +4,11 @@
 //! known-association bound.
 #![allow(clippy::unwrap_used)]
 
-use naps_experiment::realdata::fly::{self, Models};
-use naps_experiment::realdata::setup::{self, Field, Truth};
-use naps_experiment::realdata::{self, DetectionSet, RealDataOptions, RealEstimator};
 use naps_experiment::tree_config::Prepared;
 use naps_mrclam::{DATASET6_PROFILE, Dataset, FrameOptions, SensorProfile, split};
+use naps_realdata::fly::{self, Models};
+use naps_realdata::setup::{self, Field, Truth};
+use naps_realdata::{self as realdata, DetectionSet, RealDataOptions, RealEstimator};
 use naps_scenario::rng::MissionSeed;
 use std::path::Path;
 
@@ -220,7 +220,7 @@ fn success_without_the_known_association_ekf_is_absent_not_zero() {
 
 #[test]
 fn the_reliability_diagram_counts_every_opportunity_once_per_model() {
-    use naps_experiment::realdata::reliability::{BINS, Occluded, reliability};
+    use naps_realdata::reliability::{BINS, Occluded, reliability};
     let keep = reliability(&data(), &profile(), None, Occluded::Keep).unwrap();
     let drop = reliability(&data(), &profile(), None, Occluded::Drop).unwrap();
     assert!(keep.opportunities > 500, "{}", keep.opportunities);

@@ -9,6 +9,8 @@
 //! so every comparison is paired: across scorers within a cell, and across
 //! rows for a measure. Cells run one after another, missions in parallel;
 //! the output bytes depend only on the file, `n` and the seed.
+//! [`run_resumable`] keeps each finished cell on disk (`ablation/resume.rs`),
+//! so an interrupted ablation resumes into the same bytes.
 //!
 //! ```toml
 //! seed = 1
@@ -22,9 +24,15 @@
 //! overrides = { world.visibility = 0.2 }
 //! ```
 
-use crate::estimator::Estimator;
-use crate::run::{RunPlan, RunSummary, fly_missions, summarize};
-use crate::tree_config::Prepared;
+mod resume;
+
+pub use resume::{
+    ABLATION_OUTPUTS, AblationDir, AblationRun, CELL_FORMAT, CELLS_DIR, CellEvent, CellHeader, cell_key, run_resumable,
+};
+
+use naps_experiment::estimator::Estimator;
+use naps_experiment::run::{RunPlan, RunSummary, fly_missions, summarize};
+use naps_experiment::tree_config::Prepared;
 use naps_scenario::{Config, ConfigError};
 use serde::Deserialize;
 use std::fmt::Write as _;
@@ -86,7 +94,27 @@ pub enum AblationError {
     },
     /// Flying a cell failed.
     #[error(transparent)]
-    Experiment(#[from] crate::ExperimentError),
+    Experiment(#[from] naps_experiment::ExperimentError),
+    /// A cell checkpoint or an output could not be written or read.
+    #[error(transparent)]
+    Files(Box<crate::SweepError>),
+    /// The stop flag was raised ([`run_resumable`]): the cell in flight was
+    /// discarded, the `kept` cells before it are in their checkpoints.
+    #[error("{kept} of {cells} cells finished and kept in {}", dir.display())]
+    Interrupted {
+        /// Cells finished and kept.
+        kept: usize,
+        /// Cells in all.
+        cells: usize,
+        /// Where they are kept.
+        dir: std::path::PathBuf,
+    },
+}
+
+impl AblationError {
+    fn from_sweep(e: crate::SweepError) -> Self {
+        Self::Files(Box::new(e))
+    }
 }
 
 /// One cell's result.

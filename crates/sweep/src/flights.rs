@@ -32,8 +32,8 @@
 //! flown again and the file rewritten.
 
 use super::{MissionRow, SweepError, missions_csv, parse_missions_csv};
-use crate::estimator::Estimator;
-use crate::mission::MissionRecord;
+use naps_experiment::estimator::Estimator;
+use naps_experiment::mission::MissionRecord;
 use naps_scenario::{Config, fnv1a64};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -158,7 +158,7 @@ impl FlightCache {
         let csv = missions_csv(&rows)?;
         let text = format!("{}\n{csv}{}\n", key.header(), seal_of(&csv));
         let path = self.path(key);
-        crate::write_atomic(&path, text.as_bytes())
+        naps_experiment::write_atomic(&path, text.as_bytes())
             .map_err(|e| SweepError::Read { path: path.display().to_string(), reason: e.to_string() })
     }
 }

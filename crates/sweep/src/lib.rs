@@ -1,4 +1,17 @@
-//! Parameter sweeps: a thesis figure as data.
+//! # naps-sweep — thesis figure sweeps, their files, ablations
+//!
+//! The crate of the long runs: a thesis figure as a parameter sweep of
+//! paired missions, everything a sweep writes to disk and reads back
+//! (per-mission CSV, point checkpoints, shard headers, summaries, the
+//! directory layout of [`SweepDir`]), the resumable run of a whole sweep
+//! ([`Sweep::run_resumable`]), the flight cache shared by sweeps, and the
+//! ablation table ([`ablation`]). It flies missions only through
+//! `naps-experiment` (`mission::fly`, `run::fly_missions`) and draws only
+//! through `naps-plot`'s SVG writer. The `naps` command line parses
+//! arguments, shows progress and prints messages; it names no file.
+//!
+//! ## Parameter sweeps: a thesis figure as data
+//!
 //!
 //! A sweep file (`fixtures/figures/fig4-4.toml`) names the configuration
 //! path(s) it sweeps, their values, the series flown at every value (a
@@ -56,19 +69,20 @@
 //!
 //! ## Layout
 //!
-//! This file holds the types; `spec.rs` reads and checks a sweep file,
+//! This file holds the types; `dir.rs` names every file of a sweep's
+//! directory and runs a whole sweep resumably; `spec.rs` reads and checks a sweep file,
 //! `run.rs` flies the points and summarises them, `io.rs` writes and reads
 //! every file of a sweep (per-mission CSV, point checkpoints, shard headers,
 //! summary CSV, information JSON), `merge.rs` puts shards back together, `flights.rs` keeps flown missions
 //! for reuse across sweeps ([`FlightCache`]: each distinct configuration,
 //! mission and scorer flown once per reproduction).
 
-use crate::estimator::Estimator;
-use crate::mission::{Ending, MissionRecord, fly};
-use crate::run::{PairedSummary, SeriesSummary, compare, summarize_series};
-use crate::svg::{LineChart, Marker, PALETTE, Series, XAxis, fixed};
-use crate::tree_config::Prepared;
+use naps_experiment::estimator::Estimator;
+use naps_experiment::mission::{Ending, MissionRecord, fly};
+use naps_experiment::run::{PairedSummary, SeriesSummary, compare, summarize_series};
+use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::{Diagnostics, ScoreTerms};
+use naps_plot::svg::{LineChart, Marker, PALETTE, Series, XAxis, fixed};
 pub use naps_scenario::fnv1a64;
 use naps_scenario::{Config, MissionSeed, sample_world};
 use rayon::prelude::*;
@@ -79,12 +93,19 @@ use std::str::FromStr;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use toml::{Table, Value};
 
+pub mod ablation;
+mod dir;
 mod flights;
 mod io;
+mod layout;
 mod merge;
 mod run;
 mod spec;
 
+pub use dir::{
+    Completed, Finished, OUTPUT_EXTENSIONS, POINTS_DIR, Progress, RunRequest, Stopped, SweepDir, is_shard_header,
+    output_names,
+};
 pub use flights::{CacheUse, FLIGHT_FORMAT, FlightCache, FlightKey, Flights};
 pub use io::{
     InfoPoint, InfoSeries, PointHeader, ShardHeader, ShardInput, SweepInfo, missions_csv, parse_missions_csv,
@@ -205,6 +226,22 @@ pub enum SweepError {
         /// The operating system's reason.
         reason: String,
     },
+    /// A file could not be written.
+    #[error("cannot write '{path}': {reason}")]
+    Write {
+        /// The path.
+        path: String,
+        /// The operating system's reason.
+        reason: String,
+    },
+    /// A directory could not be created.
+    #[error("cannot create '{path}': {reason}")]
+    Create {
+        /// The path.
+        path: String,
+        /// The operating system's reason.
+        reason: String,
+    },
     /// The sweep file is not TOML, or has an unknown key or a wrong type
     /// (the message names line and column).
     #[error("{file}: {message}")]
@@ -238,7 +275,7 @@ pub enum SweepError {
         /// The series.
         series: String,
         /// What failed.
-        source: Box<crate::ExperimentError>,
+        source: Box<naps_experiment::ExperimentError>,
     },
     /// Per-mission records that cannot be read or do not fit the sweep.
     #[error("{origin}: {message}")]

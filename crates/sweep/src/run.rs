@@ -66,7 +66,7 @@ impl Sweep {
             origin: self.origin.clone(),
             message: format!("no point {point}: the sweep has {} points", self.points.len()),
         })?;
-        let fail = |s: usize, source: crate::ExperimentError| SweepError::Mission {
+        let fail = |s: usize, source: naps_experiment::ExperimentError| SweepError::Mission {
             file: self.origin.clone(),
             point,
             x: p.x.to_string(),

@@ -4,11 +4,11 @@
 //! the three outputs say the same thing.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use naps_experiment::ablation::{self, AblationError};
 use naps_experiment::run::{RunPlan, fly_missions};
 use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::Scorer;
 use naps_scenario::Config;
+use naps_sweep::ablation::{self, AblationError};
 
 const FILE: &str = r#"
 title = "test"

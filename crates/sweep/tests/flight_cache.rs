@@ -3,7 +3,7 @@
 //! the shared flights are in fact reused.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use naps_experiment::sweep::{CacheUse, FlightCache, MissionRow, Shard, Sweep, SweepOutputs, parse_missions_csv};
+use naps_sweep::{CacheUse, FlightCache, MissionRow, Shard, Sweep, SweepOutputs, parse_missions_csv};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 

@@ -8,7 +8,7 @@
 //!    committed set is consistent with the current sweep files and code.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use naps_experiment::sweep::{Sweep, parse_missions_csv};
+use naps_sweep::{Sweep, parse_missions_csv};
 use std::path::{Path, PathBuf};
 
 const REGENERATE: &str = "if the change is intended, regenerate the committed quick datasets with \

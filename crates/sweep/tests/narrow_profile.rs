@@ -8,10 +8,10 @@
 //! robot, the NI trait, the stepwise flight.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use naps_experiment::sweep::MissionRow;
 use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::Scorer;
 use naps_scenario::{Config, MissionSeed, sample_world};
+use naps_sweep::MissionRow;
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {

@@ -4,13 +4,13 @@
 
 use naps_experiment::Estimator;
 use naps_experiment::run::{RunPlan, fly_missions, summarize_series};
-use naps_experiment::sweep::{
-    MISSION_COLUMNS, SUMMARY_COLUMNS, Shard, ShardInput, Sweep, SweepError, XValue, merge, missions_csv,
-    parse_missions_csv,
-};
 use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::Scorer;
 use naps_scenario::{Config, Plan};
+use naps_sweep::{
+    MISSION_COLUMNS, SUMMARY_COLUMNS, Shard, ShardInput, Sweep, SweepError, XValue, merge, missions_csv,
+    parse_missions_csv,
+};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {

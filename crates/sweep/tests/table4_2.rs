@@ -5,10 +5,10 @@
 
 use naps_experiment::Estimator;
 use naps_experiment::mission::{Ending, fly};
-use naps_experiment::sweep::{Sweep, SweepError};
 use naps_experiment::tree_config::Prepared;
 use naps_geometry::wrap_angle;
 use naps_scenario::{Approach, Config, Ingress, MissionSeed, NiMethod, sample_world};
+use naps_sweep::{Sweep, SweepError};
 use std::path::{Path, PathBuf};
 use toml::Value;
 

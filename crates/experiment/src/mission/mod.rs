@@ -29,7 +29,7 @@
 //! [`Flight`] is that loop one step at a time — the simulator ([`fly`]), the
 //! benches and a replay of recorded data drive the same code. [`fly_live`]
 //! flies it as [`fly`] does and also records every live hypothesis per step
-//! (for `naps mission --html`, [`crate::replay`]); [`fly`] records none of it.
+//! (for `naps mission --html`, `naps_plot::replay`); [`fly`] records none of it.
 //!
 //! ## Paired draws
 //!
@@ -42,11 +42,11 @@
 
 mod live;
 mod navigator;
-pub(crate) use navigator::{Navigator, StepFailure};
+pub use navigator::{Navigator, Single, StepFailure};
 mod particles;
 
 pub use live::{Evidence, FeatureEstimate, LiveHypothesis, LiveStep, LiveTrace, fly_live};
-pub use particles::ParticleDiagnostics;
+pub use particles::{ParticleDiagnostics, Particles};
 
 use crate::estimator::Estimator;
 use crate::tree_config::Prepared;

@@ -78,9 +78,9 @@ pub(super) fn judge_hypothesis(h: &Hypothesis, truth: &Truth, how: Judgement) ->
 }
 
 /// One EKF and one association per scan (`naps-baselines`), with the history
-/// the tree would have recorded for it.
+/// the tree would have recorded for it (opaque: reached through [`Navigator`]).
 #[derive(Debug, Clone)]
-pub(crate) struct Single {
+pub struct Single {
     baseline: Baseline,
     state: SlamState,
     /// Per feature of `state`, where it came from.
@@ -121,9 +121,15 @@ impl Single {
     }
 }
 
-/// The estimator of a flight.
+/// The estimator of a flight: the documented estimator seam (an API
+/// boundary). The mission loop ([`super::Flight`]) and the recorded-data
+/// experiment (`naps-realdata`) step every estimator through it and ask it
+/// only what a navigator knows (the ML robot, a feature's position, what the
+/// ML associated); neither matches on its variants. A closed enum while the
+/// set of estimators is closed: the compiler's exhaustiveness makes each
+/// method's match a checklist when one is added.
 #[derive(Debug, Clone)]
-pub(crate) enum Navigator {
+pub enum Navigator {
     /// The hypothesis tree under one scorer.
     Tree(Box<HypothesisTree>),
     /// A single-hypothesis filter.
@@ -133,7 +139,7 @@ pub(crate) enum Navigator {
 }
 
 /// Why a navigator's step failed.
-pub(crate) enum StepFailure {
+pub enum StepFailure {
     /// The estimator cannot go on (every hypothesis failed, or the single
     /// filter's update failed numerically): the mission ends `Extinct`.
     Extinct,
@@ -154,8 +160,8 @@ impl Navigator {
 
     /// The estimator `estimator` at a believed start `start` (covariance
     /// `start_cov`) with the a-priori map `prior_map`: the seam a driver of
-    /// recorded data uses (`crate::realdata`), with the same estimators.
-    pub(crate) fn at(
+    /// recorded data uses (`naps-realdata`), with the same estimators.
+    pub fn at(
         prep: &Prepared,
         estimator: Estimator,
         start: Pose2,
@@ -192,7 +198,7 @@ impl Navigator {
 
     /// A single filter that drops its unpaired measurements instead of
     /// mapping them (the counterpart of the tree's `Unmatched::Clutter`).
-    pub(crate) fn discarding_unpaired(mut self) -> Self {
+    pub fn discarding_unpaired(mut self) -> Self {
         if let Navigator::Single(s) = &mut self {
             s.unpaired = naps_baselines::Unpaired::Discard;
         }
@@ -201,7 +207,7 @@ impl Navigator {
 
     /// A tree of the given configuration (a scorer's, or one with its own
     /// negative-information model) at a believed start.
-    pub(crate) fn with_tree(
+    pub fn with_tree(
         config: naps_hypotheses::TreeConfig,
         start: Pose2,
         start_cov: &Mat3,
@@ -211,7 +217,7 @@ impl Navigator {
     }
 
     /// The tree, if the estimator is one.
-    pub(crate) fn tree(&self) -> Option<&HypothesisTree> {
+    pub fn tree(&self) -> Option<&HypothesisTree> {
         match self {
             Navigator::Tree(t) => Some(t),
             Navigator::Single(_) | Navigator::Particle(_) => None,
@@ -219,13 +225,7 @@ impl Navigator {
     }
 
     /// One step; the tree's report, or `None` for a single filter.
-    pub(crate) fn step(
-        &mut self,
-        step: u32,
-        u: &Pose2,
-        q: &Mat3,
-        scan: &Scan,
-    ) -> Result<Option<StepReport>, StepFailure> {
+    pub fn step(&mut self, step: u32, u: &Pose2, q: &Mat3, scan: &Scan) -> Result<Option<StepReport>, StepFailure> {
         match self {
             Navigator::Tree(tree) => match tree.step(u, q, scan) {
                 Ok(report) => Ok(Some(report)),
@@ -248,7 +248,7 @@ impl Navigator {
     }
 
     /// The ML robot pose and its covariance.
-    pub(crate) fn robot(&self) -> (Pose2, Mat3) {
+    pub fn robot(&self) -> (Pose2, Mat3) {
         match self {
             Navigator::Tree(t) => (t.ml().robot(), t.ml().robot_cov()),
             Navigator::Single(s) => (s.state.robot(), s.state.robot_cov()),
@@ -257,7 +257,7 @@ impl Navigator {
     }
 
     /// The position of a-priori feature `k` in the ML map.
-    pub(crate) fn feature_position(&self, k: usize) -> Option<Vec2> {
+    pub fn feature_position(&self, k: usize) -> Option<Vec2> {
         match self {
             Navigator::Tree(t) => t.ml().feature_position(k),
             Navigator::Single(s) => s.state.feature(k).ok(),
@@ -266,7 +266,7 @@ impl Navigator {
     }
 
     /// What the ML hypothesis associated at `step` (if it had measurements).
-    pub(crate) fn associations_at(&self, step: u32) -> Option<&[Association]> {
+    pub fn associations_at(&self, step: u32) -> Option<&[Association]> {
         match self {
             Navigator::Tree(t) => t.ml().associations_at(step),
             Navigator::Single(s) => s.history.last().filter(|(k, _)| *k == step).map(|(_, a)| a.as_slice()),
@@ -276,7 +276,7 @@ impl Navigator {
 
     /// The ML hypothesis' whole association history, `(step, associations)`
     /// for the steps with measurements, oldest first.
-    pub(crate) fn ml_history(&self) -> Vec<(u32, Vec<Association>)> {
+    pub fn ml_history(&self) -> Vec<(u32, Vec<Association>)> {
         let mut out: Vec<(u32, Vec<Association>)> = match self {
             Navigator::Tree(t) => t.ml().history().map(|r| (r.step, r.associations.to_vec())).collect(),
             Navigator::Single(s) => s.history.iter().rev().cloned().collect(),
@@ -287,12 +287,17 @@ impl Navigator {
     }
 
     /// Hypotheses alive.
-    pub(crate) fn len(&self) -> usize {
+    pub fn len(&self) -> usize {
         match self {
             Navigator::Tree(t) => t.hypotheses().len(),
             Navigator::Single(_) => 1,
             Navigator::Particle(p) => p.len(),
         }
+    }
+
+    /// Whether no hypothesis is alive (never, while the estimator can step).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// Rank of the first hypothesis whose history passes `how`.
@@ -378,7 +383,7 @@ impl Navigator {
         }
     }
 
-    /// The tree's counters (zero for a single filter).
+    /// The particle filter's counters (`None` for the tree and a single filter).
     pub(super) fn particle_diagnostics(&self) -> Option<super::ParticleDiagnostics> {
         match self {
             Navigator::Particle(p) => Some(p.diagnostics()),
@@ -386,7 +391,8 @@ impl Navigator {
         }
     }
 
-    pub(crate) fn diagnostics(&self) -> Diagnostics {
+    /// The tree's counters (zero for a single filter and a particle filter).
+    pub fn diagnostics(&self) -> Diagnostics {
         match self {
             Navigator::Tree(t) => *t.diagnostics(),
             Navigator::Single(_) | Navigator::Particle(_) => Diagnostics::default(),

@@ -40,7 +40,7 @@ pub struct ParticleDiagnostics {
 /// The filter, the sector of a one-sweep scan, each particle's history, and
 /// the running diagnostics.
 #[derive(Debug, Clone)]
-pub(crate) struct Particles {
+pub struct Particles {
     filter: ParticleFilter,
     sector: Sector,
     histories: Vec<Option<Arc<Node>>>,

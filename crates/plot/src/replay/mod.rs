@@ -33,7 +33,7 @@ pub mod page;
 #[cfg(test)]
 mod tests;
 
-use crate::mission::{Evidence, LiveHypothesis, LiveStep, LiveTrace, TraceStep};
+use naps_experiment::mission::{Evidence, LiveHypothesis, LiveStep, LiveTrace, TraceStep};
 use naps_geometry::{Gaussian2, Pose2};
 use naps_hypotheses::{Association, FeatureOrigin, ScoreTerms};
 use naps_scenario::Config;
@@ -434,9 +434,11 @@ impl ReplayData {
         let target = Some(trace.world.target);
         let record = &trace.record;
         let kind = match record.scorer {
-            crate::Estimator::Pos | crate::Estimator::Naps | crate::Estimator::Ums => EstimatorKind::Tree,
-            crate::Estimator::Nn | crate::Estimator::Jcbb => EstimatorKind::Single,
-            crate::Estimator::Pf | crate::Estimator::PfNaps => EstimatorKind::Particles,
+            naps_experiment::Estimator::Pos | naps_experiment::Estimator::Naps | naps_experiment::Estimator::Ums => {
+                EstimatorKind::Tree
+            }
+            naps_experiment::Estimator::Nn | naps_experiment::Estimator::Jcbb => EstimatorKind::Single,
+            naps_experiment::Estimator::Pf | naps_experiment::Estimator::PfNaps => EstimatorKind::Particles,
         };
         let evidence_unavailable = live.live.iter().flat_map(|s| &s.hypotheses).find_map(|h| match &h.evidence {
             Evidence::Unavailable(why) => Some(why.clone()),

@@ -5,9 +5,9 @@
 
 use super::page::{CSS, SCRIPT, SLOTS, TEMPLATE, escape_json_for_script, html};
 use super::*;
-use crate::Estimator;
-use crate::mission::{Trace, fly_live};
-use crate::tree_config::Prepared;
+use naps_experiment::Estimator;
+use naps_experiment::mission::{Trace, fly_live};
+use naps_experiment::tree_config::Prepared;
 use naps_scenario::rng::MissionSeed;
 use naps_scenario::sample_world;
 use std::sync::OnceLock;
@@ -43,7 +43,7 @@ fn the_live_trace_is_the_plain_trace() {
     let prep = prepared();
     let world = sample_world(&prep.config, &SEED);
     for e in [Estimator::Naps, Estimator::Nn, Estimator::Pf] {
-        let (_, plain) = crate::mission::fly(prep, &world, &SEED, e, true).unwrap();
+        let (_, plain) = naps_experiment::mission::fly(prep, &world, &SEED, e, true).unwrap();
         let plain: Trace = plain.unwrap();
         assert_eq!(live(e).trace, plain, "{e}");
         assert_eq!(live(e).live.len(), plain.steps.len(), "{e}");
