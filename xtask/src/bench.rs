@@ -17,14 +17,11 @@
 //! (`target/criterion/`) as Markdown tables (`--run-criterion` runs the
 //! workspace benchmarks first, with short measurement times).
 
-// Helper modules of this task live beside it (`bench_*.rs`), declared here so
-// that `main.rs` only knows `bench`.
-#[path = "bench_criterion.rs"]
+// Helper modules of this task live in `bench/`, so that `main.rs` only knows `bench`.
 mod bench_criterion;
-#[path = "bench_json.rs"]
 mod bench_json;
 
-use crate::util::Failure;
+use crate::util::{Failure, cargo, output_of, target_dir, workspace_root};
 use bench_json::Json;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -135,24 +132,9 @@ pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
     Ok(Some(o))
 }
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf)
-}
-
-fn target_dir(root: &Path) -> PathBuf {
-    match std::env::var_os("CARGO_TARGET_DIR") {
-        Some(d) if !d.is_empty() => root.join(d),
-        _ => root.join("target"),
-    }
-}
-
-fn cargo() -> String {
-    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
-}
-
+/// Runs `cmd` with stderr discarded; its trimmed stdout when it succeeds.
 fn capture(cmd: &mut Command) -> Option<String> {
-    let o = cmd.stderr(Stdio::null()).output().ok()?;
-    o.status.success().then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    output_of(cmd.stderr(Stdio::null()))
 }
 
 /// What the report says about the machine and the tree.
@@ -278,7 +260,7 @@ fn interval(lo_ms: f64, hi_ms: f64) -> String {
 /// Runs the task.
 pub fn main(args: &[String]) -> Result<(), Failure> {
     let Some(opt) = parse(args)? else { return Ok(()) };
-    let root = root();
+    let root = workspace_root();
     let target = target_dir(&root);
     let m = machine(&root);
     let mut rep = Report(String::new());

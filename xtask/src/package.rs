@@ -33,9 +33,10 @@ OPTIONS:
     --skip-standalone  Do not build examples/standalone
     -h, --help         Print this help
 
-`cargo package --workspace --exclude xtask --locked` packages naps-geometry, naps-ekf,
-naps-negative-info, naps-scenario, naps-hypotheses, naps-experiment and naps in dependency
-order, each against the others' just-packaged `.crate` files; the packages are left in
+`cargo package --workspace --exclude xtask --exclude naps-devsupport --locked` packages
+naps-geometry, naps-ekf, naps-negative-info, naps-scenario, naps-mrclam, naps-hypotheses,
+naps-baselines, naps-particle, naps-experiment, naps-plot, naps-sweep, naps-realdata, naps and
+naps-cli in dependency order (naps-devsupport, the benchmarks' support, is never published), each against the others' just-packaged `.crate` files; the packages are left in
 TARGET/package-verify/package. Verification builds each of them from its `.crate` alone, in
 TARGET/package-verify (about 5 minutes on two cores the first time, 1–2 minutes after);
 `--no-verify` takes about 15 s.
@@ -92,7 +93,8 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
         forget_stale_packages(&target)?;
     }
     let mut cmd = Command::new(cargo());
-    cmd.args(["package", "--workspace", "--exclude", "xtask", "--locked"]).current_dir(&root);
+    cmd.args(["package", "--workspace", "--exclude", "xtask", "--exclude", "naps-devsupport", "--locked"])
+        .current_dir(&root);
     cmd.env("CARGO_TARGET_DIR", &target);
     if !o.verify {
         cmd.arg("--no-verify");

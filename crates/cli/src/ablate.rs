@@ -1,6 +1,6 @@
 //! `naps ablate`: which modelling choice moves which result.
 
-use super::Failure;
+use super::common::Failure;
 use super::common::{interrupt_flag, write_atomic};
 use naps_sweep::ablation::{self, AblationDir, AblationError, AblationRun, CellEvent};
 use std::path::PathBuf;

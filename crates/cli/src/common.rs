@@ -1,7 +1,7 @@
 //! Pieces shared by the commands: loading the configuration, progress bars,
-//! atomic file output, the interrupt flag, the output-directory guard.
+//! atomic file output, the interrupt flag, the output-directory guard, and
+//! the [`Failure`] every command returns.
 
-use super::Failure;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use naps_scenario::Config;
 use naps_sweep::Sweep;
@@ -9,6 +9,25 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
+
+/// A failure to report: the message is printed on stderr, the code is the exit code.
+#[derive(Debug)]
+pub(crate) struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    /// A usage or configuration error (exit code 2).
+    pub fn config(message: impl std::fmt::Display) -> Self {
+        Self { code: 2, message: message.to_string() }
+    }
+
+    /// A runtime failure (exit code 1).
+    pub fn runtime(message: impl std::fmt::Display) -> Self {
+        Self { code: 1, message: message.to_string() }
+    }
+}
 
 /// A float as a message shows it: `Display` (`-3`, `0.25`), but in exponent
 /// form (`1e300`, `1e-14`) when that would be long — the rule of the

@@ -1,5 +1,5 @@
 //! `naps config`: print the effective configuration, or check a file.
-use super::Failure;
+use super::common::Failure;
 use naps_scenario::Config;
 use std::path::PathBuf;
 

@@ -2,7 +2,7 @@
 //!
 //! The binary `naps` is a thin front end over the library crates: each
 //! subcommand parses its arguments, calls one library function
-//! (`naps_experiment::run::fly_missions`, `sweep::Sweep::run_point_until`,
+//! (`naps_experiment::run::fly_missions`, `naps_sweep::Sweep::run_resumable`,
 //! `naps_negative_info::exact::Exact`, …), prints the result and maps every
 //! failure to one of four exit codes — 0 success, 1 runtime failure, 2 usage
 //! or configuration error, 130 interrupted (Ctrl-C or SIGTERM; finished work
@@ -32,29 +32,13 @@ mod run;
 mod sweep;
 mod world;
 
-/// A failure to report: the message is printed on stderr, the code is the exit code.
-#[derive(Debug)]
-pub(crate) struct Failure {
-    pub code: u8,
-    pub message: String,
-}
-
-impl Failure {
-    /// A usage or configuration error (exit code 2).
-    pub fn config(message: impl std::fmt::Display) -> Self {
-        Self { code: 2, message: message.to_string() }
-    }
-
-    /// A runtime failure (exit code 1).
-    pub fn runtime(message: impl std::fmt::Display) -> Self {
-        Self { code: 1, message: message.to_string() }
-    }
-}
+// Defined in common.rs; re-exported so that every subcommand's `super::Failure` still names it.
+pub(crate) use common::Failure;
 
 const AFTER_HELP: &str = "\
 Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error (the message names
-the field, its value and the rule), 130 interrupted by Ctrl-C or SIGTERM (`naps sweep` keeps
-every finished point and prints how to resume).
+the field, its value and the rule), 130 interrupted by Ctrl-C or SIGTERM (`naps sweep` and
+`naps ablate` keep every finished point or cell and print how to resume).
 
 With no --config, every command uses the embedded Table 4.1 baseline of the thesis
 (print it with `naps config --print`).";

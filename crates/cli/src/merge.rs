@@ -1,6 +1,6 @@
 //! `naps merge`: combine the shards of sweeps into the outputs of one run.
 
-use super::Failure;
+use super::common::Failure;
 use super::common::guard_output;
 use super::sweep::print_summary;
 use naps_sweep::{Shard, ShardHeader, ShardInput, SweepDir, is_shard_header, merge};

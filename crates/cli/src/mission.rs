@@ -42,7 +42,7 @@ pub(crate) struct Args {
     #[arg(long, default_value = "naps", value_parser = |s: &str| s.parse::<Estimator>())]
     scorer: Estimator,
     /// Override the negative-information method.
-    #[arg(long, value_parser = ["exact", "monte_carlo", "grid"])]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(naps_scenario::NiMethod::ALL.map(naps_scenario::NiMethod::as_str)))]
     ni: Option<String>,
     /// Draw the mission (true path, ML path, detections, final hypotheses) as SVG.
     #[arg(long, value_name = "OUT")]

@@ -100,29 +100,33 @@ struct ReliabilityArgs {
     json: Option<PathBuf>,
 }
 
+/// The defaults of `naps mrclam run`: the library's, written once
+/// (`RealDataOptions::default()`).
+static DEFAULTS: std::sync::LazyLock<RealDataOptions> = std::sync::LazyLock::new(RealDataOptions::default);
+
 #[derive(Debug, clap::Args)]
 struct RunArgs {
     #[command(flatten)]
     recorded: Recorded,
 
     /// Draws (map and start) per segment.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = DEFAULTS.seeds)]
     seeds: u64,
 
     /// The master seed.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = DEFAULTS.master_seed)]
     seed: u64,
 
     /// σ of the a-priori map's tubes, metres.
-    #[arg(long, default_value_t = 0.10)]
+    #[arg(long, default_value_t = DEFAULTS.map_sigma)]
     map_sigma: f64,
 
     /// σ of the start position, metres.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = DEFAULTS.start_sigma[0])]
     start_sigma: f64,
 
     /// σ of the start heading, radians.
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = DEFAULTS.start_sigma[1])]
     start_heading_sigma: f64,
 
     /// The estimators, comma-separated: known, dr, nn, jcbb, pos, ums, naps, naps_pd (default: all).
@@ -138,19 +142,19 @@ struct RunArgs {
     map_change: String,
 
     /// Segment length, seconds.
-    #[arg(long, default_value_t = 120.0)]
+    #[arg(long, default_value_t = DEFAULTS.horizon)]
     horizon: f64,
 
     /// A segment starts every this many seconds.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = DEFAULTS.segment_every)]
     segment_every: f64,
 
     /// The first segment starts this long after the robot's first frame.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = DEFAULTS.skip)]
     skip: f64,
 
     /// λ of the tree, nats per match (docs/REALDATA.md derives 6 from P_D and the clutter density).
-    #[arg(long, default_value_t = 6.0)]
+    #[arg(long, default_value_t = DEFAULTS.match_weight)]
     match_weight: f64,
 
     /// A scenario TOML whose estimator.* and negative_info.* keys override the baseline's.
@@ -162,7 +166,7 @@ struct RunArgs {
     json: Option<PathBuf>,
 
     /// Write an SVG of the first draw of the first N segments of each robot into --svg-dir.
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    #[arg(long, value_name = "N", default_value_t = DEFAULTS.pictures)]
     svg: usize,
 
     /// Where the SVGs go.

@@ -1,6 +1,6 @@
 //! `naps run`: the main job — paired Monte Carlo missions per estimator.
 
-use super::Failure;
+use super::common::Failure;
 use super::common::{load_config, progress_bar};
 use naps_experiment::Estimator;
 use naps_experiment::mission::MissionRecord;
@@ -51,7 +51,7 @@ pub(crate) struct Args {
     #[arg(long, value_delimiter = ',', default_value = "pos,naps,ums", value_parser = parse_scorer)]
     scorers: Vec<Estimator>,
     /// Override the negative-information method of the configuration.
-    #[arg(long, value_parser = ["exact", "monte_carlo", "grid"])]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(naps_scenario::NiMethod::ALL.map(naps_scenario::NiMethod::as_str)))]
     ni: Option<String>,
     /// Print one JSON object (schema in docs/OUTPUT.md) instead of the table.
     #[arg(long)]

@@ -1,6 +1,6 @@
 //! `naps sweep`: one thesis figure — a parameter sweep of paired missions.
 
-use super::Failure;
+use super::common::Failure;
 use super::common::{guard_output, interrupt_flag, progress_bar};
 use indicatif::ProgressBar;
 use naps_sweep::{Finished, FlightCache, PointSummary, Progress, RunRequest, Shard, Sweep, SweepDir, SweepError};

@@ -4,7 +4,7 @@
 //! before any of them is built.
 //!
 //! ```text
-//! cargo run --release -p naps-experiment --example covariance_options -- [--missions N] [--seed S] [--out DIR]
+//! cargo run --release -p naps-devsupport --example covariance_options -- [--missions N] [--seed S] [--out DIR]
 //! ```
 //!
 //! **The dense work.** A survivor of a step costs, in `HypothesisTree::step`,

@@ -4,7 +4,7 @@
 //! reproduction. Driven by `cargo xtask bench`, which formats the JSON.
 //!
 //! ```text
-//! cargo run --release -p naps-experiment --example mission_timings -- \
+//! cargo run --release -p naps-devsupport --example mission_timings -- \
 //!     [--missions N] [--exact-missions N] [--sweep-missions M] [--seed S] \
 //!     [--scorers pos,naps,ums,naps_grid,naps_exact] [--config FILE] [--no-sweeps] [--repeat R]
 //! ```

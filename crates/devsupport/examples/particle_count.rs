@@ -4,7 +4,7 @@
 //! a user would pick instead").
 //!
 //! ```text
-//! cargo run --release -p naps-experiment --example particle_count -- \
+//! cargo run --release -p naps-devsupport --example particle_count -- \
 //!     [--missions N] [--seed S] [--counts 50,100,200,500,1000] [--config FILE]
 //! ```
 //!

@@ -2,7 +2,7 @@
 //! cap H on live hypotheses, for POS and NAPS (Monte Carlo NI), one thread.
 //!
 //! ```text
-//! cargo run --release -p naps-experiment --example scaling -- [--missions N] [--seed S] [--repeat R] [--out DIR]
+//! cargo run --release -p naps-devsupport --example scaling -- [--missions N] [--seed S] [--repeat R] [--out DIR]
 //! ```
 //!
 //! Two one-parameter sweeps around the baseline:

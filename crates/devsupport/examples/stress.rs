@@ -7,7 +7,7 @@
 //! Run it through `cargo xtask stress` (which builds it in release mode), or:
 //!
 //! ```text
-//! cargo run --release -p naps-experiment --example stress -- --missions 100000 --extreme 10000 --seed 1
+//! cargo run --release -p naps-devsupport --example stress -- --missions 100000 --extreme 10000 --seed 1
 //! ```
 //!
 //! Options: `--missions N` baseline missions (master seed `S`, missions

@@ -7,7 +7,7 @@
 //! different lengths; its median and spread are those of the iteration
 //! batches, not of the missions. For the distribution over seeds (median,
 //! p90, max over 200 missions) use the example instead:
-//! `cargo run --release -p naps-experiment --example mission_timings -- --no-sweeps`
+//! `cargo run --release -p naps-devsupport --example mission_timings -- --no-sweeps`
 //! (or `cargo xtask bench`).
 //!
 //! Series: POS, NAPS (Monte Carlo NI, the baseline), UMS; NAPS with the grid

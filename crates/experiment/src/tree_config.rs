@@ -87,6 +87,16 @@ impl Prepared {
         Ok(Self { config, sector, template })
     }
 
+    /// The scale of `D` every estimator scores with (`estimator.distance`).
+    pub fn distance(&self) -> DistanceScale {
+        self.template.distance
+    }
+
+    /// Which matches count towards `N_f` (`estimator.count_created_matches`).
+    pub fn match_count(&self) -> MatchCount {
+        self.template.match_count
+    }
+
     /// The tree configuration for one scorer.
     pub fn tree_config(&self, scorer: Scorer) -> TreeConfig {
         TreeConfig { scorer, ..self.template.clone() }

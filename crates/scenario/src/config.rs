@@ -336,6 +336,9 @@ impl Approach {
 }
 
 impl NiMethod {
+    /// Every method, in the order the documentation lists them.
+    pub const ALL: [NiMethod; 3] = [NiMethod::Exact, NiMethod::MonteCarlo, NiMethod::Grid];
+
     /// The TOML spelling.
     pub const fn as_str(self) -> &'static str {
         match self {
@@ -343,6 +346,18 @@ impl NiMethod {
             NiMethod::MonteCarlo => "monte_carlo",
             NiMethod::Grid => "grid",
         }
+    }
+}
+
+impl std::str::FromStr for NiMethod {
+    type Err = String;
+
+    /// The TOML spelling back ([`NiMethod::as_str`]).
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL.into_iter().find(|m| m.as_str() == s).ok_or_else(|| {
+            let names: Vec<&str> = Self::ALL.iter().map(|m| m.as_str()).collect();
+            format!("unknown NI method '{s}' (expected one of: {})", names.join(", "))
+        })
     }
 }
 

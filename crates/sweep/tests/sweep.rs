@@ -423,3 +423,24 @@ fn a_sweep_series_can_be_any_estimator() {
         .to_string();
     assert!(msg.contains("series[1].scorer") && msg.contains("fastslam") && msg.contains("pf_naps"), "{msg}");
 }
+
+/// The directory protocol has one spelling: every path of a sweep's
+/// directory comes from `SweepDir`, as `naps sweep`, `naps merge` and
+/// `cargo xtask reproduce` read and write them (docs/OUTPUT.md).
+#[test]
+fn the_sweep_directory_names_every_file() {
+    use naps_sweep::{SweepDir, is_shard_header};
+    let out = Path::new("out/x");
+    let whole = SweepDir::new(out, &tiny(), Shard::WHOLE);
+    let names: Vec<String> = whole.outputs().iter().map(|p| p.display().to_string()).collect();
+    assert_eq!(names, ["out/x/tiny.csv", "out/x/tiny.svg", "out/x/tiny.missions.csv", "out/x/tiny.json"]);
+    assert_eq!(whole.manifest(), out.join("tiny.json"));
+    assert_eq!(whole.checkpoint(3), out.join(".points/tiny/point-03.missions.csv"));
+    assert_eq!(whole.outputs_pattern(), "out/x/tiny.{csv,svg,missions.csv,json}");
+    let shard = SweepDir::new(out, &tiny(), "1/3".parse().unwrap());
+    assert_eq!(shard.manifest(), out.join("tiny.shard-1-of-3.json"));
+    assert_eq!(shard.shard_missions_csv(), out.join("tiny.shard-1-of-3.missions.csv"));
+    assert_eq!(shard.checkpoint(12), out.join(".points/tiny/point-12.shard-1-of-3.missions.csv"));
+    assert!(is_shard_header("tiny.shard-1-of-3.json"));
+    assert!(!is_shard_header("tiny.json") && !is_shard_header("tiny.shard-x-of-3.json"));
+}

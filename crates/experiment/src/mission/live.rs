@@ -13,7 +13,7 @@
 //! particle filter its best particle (the particle count is in
 //! [`LiveStep::alive`]).
 
-use super::navigator::{Judgement, judge_hypothesis};
+use super::judge::{Judgement, judge_hypothesis};
 use super::{Flight, FlightStep, MissionRecord, Trace, mat3_row_major};
 use crate::estimator::Estimator;
 use crate::tree_config::Prepared;

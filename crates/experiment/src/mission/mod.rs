@@ -40,6 +40,7 @@
 //! two scorers flown on the same seed meet the same noise at the same step,
 //! even though their trajectories differ: their outcomes are paired.
 
+mod judge;
 mod live;
 mod navigator;
 pub use navigator::{Navigator, Single, StepFailure};
@@ -50,12 +51,12 @@ pub use particles::{ParticleDiagnostics, Particles};
 
 use crate::estimator::Estimator;
 use crate::tree_config::Prepared;
+use judge::Judgement;
 use naps_geometry::sensor::observe;
 use naps_geometry::{Footprint, Mat3, Pose2, RangeBearing, Vec2, wrap_angle};
 use naps_hypotheses::{Association, Diagnostics, HypothesisTree, Scan, ScoreTerms, StepReport};
 use naps_scenario::rng::{MissionSeed, Purpose, poisson, standard_normal, uniform01};
 use naps_scenario::{Plan, World, sample_world};
-use navigator::Judgement;
 use serde::Serialize;
 
 /// How a mission ended.

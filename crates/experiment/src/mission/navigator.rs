@@ -1,8 +1,10 @@
 //! The estimator inside a [`super::Flight`]: what the control loop asks of
 //! it (the ML robot pose, the target's position in the ML map, what the ML
 //! associated this step) and the association history the truth is judged
-//! against — one seam, whichever [`Estimator`] flies.
+//! against — one seam, whichever [`Estimator`] flies. The judging itself is
+//! `judge.rs`, shared with the particle filter's histories.
 
+use super::judge::{Judgement, Truth, judge, judge_hypothesis};
 use super::particles::Particles;
 use super::{TraceHypothesis, mat3_row_major};
 use crate::estimator::Estimator;
@@ -11,71 +13,12 @@ use naps_baselines::{Baseline, BaselineError, Measurement, Method};
 use naps_ekf::SlamState;
 use naps_geometry::{Gaussian2, Mat3, Pose2, Vec2};
 use naps_hypotheses::{
-    Association, Diagnostics, FeatureOrigin, Hypothesis, HypothesisTree, Scan, ScoreTerms, StepReport, TreeError,
+    Association, Diagnostics, DistanceScale, FeatureOrigin, HypothesisTree, MatchCount, Scan, ScoreTerms, StepReport,
+    TreeError,
 };
 use naps_particle::{ParticleError, ParticleFilter};
 use naps_scenario::World;
 use naps_scenario::rng::{MissionSeed, Purpose};
-
-/// How strictly an association history is judged against the truth.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Judgement {
-    /// Every detection of true feature k matched to a-priori feature k, every
-    /// clutter detection a new feature: the one true history.
-    Exact,
-    /// No detection matched to a feature it did not come from: new features
-    /// are allowed anywhere (a gate may reject a true pairing), and a match
-    /// to a created feature is right when that feature was created from a
-    /// detection of the same source.
-    Consistent,
-}
-
-/// The true sources of every detection, `(step, sources)` for the steps with
-/// detections, in step order.
-pub(super) type Truth = [(u32, Vec<Option<usize>>)];
-
-/// Judges an association history — `history` newest step first, `origin` the
-/// origin of a feature index — against the truth.
-pub(super) fn judge<'h>(
-    mut history: impl Iterator<Item = (u32, &'h [Association])>,
-    origin: impl Fn(usize) -> Option<FeatureOrigin>,
-    truth: &Truth,
-    how: Judgement,
-) -> bool {
-    let source_of = |step: u32, j: usize| -> Option<Option<usize>> {
-        let i = truth.binary_search_by_key(&step, |(s, _)| *s).ok()?;
-        truth[i].1.get(j).copied()
-    };
-    for (step, sources) in truth.iter().rev() {
-        let Some((rec_step, associations)) = history.next() else { return false };
-        if rec_step != *step || associations.len() != sources.len() {
-            return false;
-        }
-        for (a, s) in associations.iter().zip(sources) {
-            let ok = match (a, how) {
-                (Association::New(_) | Association::Clutter, Judgement::Consistent) => true,
-                (Association::New(_) | Association::Clutter, Judgement::Exact) => s.is_none(),
-                (Association::Matched(f), _) => match origin(*f) {
-                    Some(FeatureOrigin::Prior(k)) => *s == Some(k),
-                    Some(FeatureOrigin::Created { step, measurement }) => {
-                        how == Judgement::Consistent && source_of(step, measurement) == Some(*s)
-                    }
-                    None => false,
-                },
-            };
-            if !ok {
-                return false;
-            }
-        }
-    }
-    history.next().is_none()
-}
-
-/// Judges a tree hypothesis' history.
-pub(super) fn judge_hypothesis(h: &Hypothesis, truth: &Truth, how: Judgement) -> bool {
-    let history = h.history().map(|r| (r.step, &*r.associations));
-    judge(history, |f| h.features().get(f).map(|i| i.origin), truth, how)
-}
 
 /// One EKF and one association per scan (`naps-baselines`), with the history
 /// the tree would have recorded for it (opaque: reached through [`Navigator`]).
@@ -88,8 +31,10 @@ pub struct Single {
     /// Per step with measurements, what each was associated with.
     history: Vec<(u32, Vec<Association>)>,
     terms: ScoreTerms,
-    count_created: bool,
-    squared: bool,
+    /// Which matches count towards `N_f` (the tree's rule).
+    match_count: MatchCount,
+    /// The scale of `D` (the tree's rule).
+    distance: DistanceScale,
     unpaired: naps_baselines::Unpaired,
 }
 
@@ -102,7 +47,7 @@ impl Single {
             match (a, f) {
                 (Some(_), Some(f)) => {
                     let prior = matches!(self.origins.get(f), Some(FeatureOrigin::Prior(_)));
-                    self.terms.matches += u32::from(prior || self.count_created);
+                    self.terms.matches += u32::from(prior || self.match_count == MatchCount::All);
                     associations.push(Association::Matched(f));
                 }
                 (None, Some(f)) => {
@@ -113,7 +58,7 @@ impl Single {
             }
         }
         let d = outcome.mahalanobis_sq;
-        self.terms.mahalanobis += if self.squared { d } else { 0.5 * d };
+        self.terms.mahalanobis += self.distance.apply(d);
         if !associations.is_empty() {
             self.history.push((step, associations));
         }
@@ -183,15 +128,14 @@ impl Navigator {
         for g in prior_map {
             state.add_prior_feature(g).map_err(TreeError::from)?;
         }
-        let cfg = &prep.config;
         Ok(Navigator::Single(Box::new(Single {
             baseline: prep.baseline(method),
             state,
             origins: (0..prior_map.len()).map(FeatureOrigin::Prior).collect(),
             history: Vec::new(),
             terms: ScoreTerms::default(),
-            count_created: cfg.estimator.count_created_matches,
-            squared: matches!(cfg.estimator.distance, naps_scenario::Distance::Squared),
+            match_count: prep.match_count(),
+            distance: prep.distance(),
             unpaired: naps_baselines::Unpaired::NewFeature,
         })))
     }

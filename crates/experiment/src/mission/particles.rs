@@ -2,7 +2,7 @@
 //! association history of every particle kept the way the tree keeps a
 //! hypothesis': a persistent list that resampled children share.
 
-use super::navigator::{Judgement, Truth, judge};
+use super::judge::{Judgement, Truth, judge};
 use naps_geometry::{Footprint, Gaussian2, Mat3, Pose2, Sector, Vec2};
 use naps_hypotheses::{Association, FeatureOrigin, Scan};
 use naps_particle::{ParticleError, ParticleFilter, ParticleScan};

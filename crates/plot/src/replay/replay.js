@@ -1,6 +1,6 @@
 "use strict";
 // The NAPS mission replay: plain JavaScript, SVG, no network. The data is the
-// JSON of naps_experiment::replay::ReplayData (docs/OUTPUT.md, "Mission replay").
+// JSON of naps_plot::replay::ReplayData (docs/OUTPUT.md, "Mission replay").
 // World coordinates are metres, East right and North up; the SVG's y is -North.
 (function () {
   const errors = [];
