@@ -36,12 +36,23 @@ const LIBRARIES: [&str; 13] = [
 
 /// The package names in `cargo tree -p PACKAGE -e normal` on every platform.
 fn normal_dependencies(package: &str) -> BTreeSet<String> {
+    tree(package, &[])
+}
+
+/// The packages `package` depends on directly (and itself).
+fn direct_dependencies(package: &str) -> BTreeSet<String> {
+    tree(package, &["--depth", "1"])
+}
+
+/// The package names of `cargo tree -p PACKAGE -e normal EXTRA` on every platform.
+fn tree(package: &str, extra: &[&str]) -> BTreeSet<String> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
     let out = Command::new(cargo)
         .current_dir(&root)
         .args(["tree", "-p", package, "-e", "normal", "--target", "all", "--prefix", "none", "--locked"])
         .args(["--format", "{p}"])
+        .args(extra)
         .output()
         .expect("cargo runs");
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -81,8 +92,8 @@ fn the_command_line_has_them_all() {
 
 /// The crates stack without an upward arrow: the mission loop depends on
 /// none of the crates built on it, the pictures on neither the sweeps nor
-/// the recorded data, and no library on the command line or the
-/// benchmarks' support.
+/// the recorded data (and on no estimator crate directly), and no library
+/// on the command line or the benchmarks' support.
 #[test]
 fn the_split_crates_only_depend_downward() {
     let below = |package: &str, above: &[&str]| {
@@ -92,7 +103,14 @@ fn the_split_crates_only_depend_downward() {
         }
     };
     below("naps-experiment", &["naps-sweep", "naps-realdata", "naps-plot", "naps-mrclam", "naps-cli", "naps"]);
-    below("naps-plot", &["naps-sweep", "naps-realdata", "naps-baselines", "naps-particle", "naps-cli", "naps"]);
+    below("naps-plot", &["naps-sweep", "naps-realdata", "naps-cli", "naps"]);
+    // The pictures know no estimator: none is a direct dependency (the record
+    // types come through naps-experiment and naps-hypotheses).
+    let plot = direct_dependencies("naps-plot");
+    for estimator in ["naps-baselines", "naps-particle", "naps-ekf", "naps-negative-info"] {
+        assert!(!plot.contains(estimator), "naps-plot depends on {estimator} directly: {plot:?}");
+    }
+    assert!(plot.contains("naps-experiment"), "the direct check sees nothing: {plot:?}");
     below("naps-sweep", &["naps-realdata", "naps-mrclam", "naps-cli", "naps"]);
     below("naps-realdata", &["naps-sweep", "naps-cli", "naps"]);
     for lib in LIBRARIES {
