@@ -1,9 +1,9 @@
 //! `naps regime`: where negative information pays, from the sweeps' per-mission records
-//! (`naps_experiment::regime`; nothing is flown).
+//! (`naps_sweep::regime`; nothing is flown).
 
 use super::Failure;
 use super::common::write_atomic;
-use naps_experiment::regime::{self, draw, front, map};
+use naps_sweep::regime::{self, draw, front, map};
 use naps_experiment::stats::Z95;
 use std::path::{Path, PathBuf};
 

@@ -7,7 +7,7 @@
 //! different lengths; its median and spread are those of the iteration
 //! batches, not of the missions. For the distribution over seeds (median,
 //! p90, max over 200 missions) use the example instead:
-//! `cargo run --release -p naps-experiment --example mission_timings -- --no-sweeps`
+//! `cargo run --release -p naps-devsupport --example mission_timings -- --no-sweeps`
 //! (or `cargo xtask bench`).
 //!
 //! Series: POS, NAPS (Monte Carlo NI, the baseline), UMS; NAPS with the grid
@@ -19,15 +19,11 @@
 //! `NAPS_BENCH_CLOCK=wall` for wall time.
 #![allow(clippy::unwrap_used)]
 
-#[path = "support/cpu_clock.rs"]
-mod cpu_clock;
-#[macro_use]
-#[path = "support/criterion_cpu.rs"]
-mod criterion_cpu;
+use naps_devsupport::naps_bench_main;
 
 /// The allocator of the `naps` binary, so that the timings measure what it runs.
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: naps_devsupport::Allocator = naps_devsupport::Allocator;
 
 use criterion::{Criterion, SamplingMode, measurement::Measurement};
 use naps_experiment::mission::fly;

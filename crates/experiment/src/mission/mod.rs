@@ -29,7 +29,7 @@
 //! [`Flight`] is that loop one step at a time — the simulator ([`fly`]), the
 //! benches and a replay of recorded data drive the same code. [`fly_live`]
 //! flies it as [`fly`] does and also records every live hypothesis per step
-//! (for `naps mission --html`, [`crate::replay`]); [`fly`] records none of it.
+//! (for `naps mission --html`, `naps_plot::replay`); [`fly`] records none of it.
 //!
 //! ## Paired draws
 //!
@@ -40,22 +40,23 @@
 //! two scorers flown on the same seed meet the same noise at the same step,
 //! even though their trajectories differ: their outcomes are paired.
 
+mod judge;
 mod live;
 mod navigator;
-pub(crate) use navigator::{Navigator, StepFailure};
+pub use navigator::{Navigator, Single, StepFailure};
 mod particles;
 
 pub use live::{Evidence, FeatureEstimate, LiveHypothesis, LiveStep, LiveTrace, fly_live};
-pub use particles::ParticleDiagnostics;
+pub use particles::{ParticleDiagnostics, Particles};
 
 use crate::estimator::Estimator;
 use crate::tree_config::Prepared;
+use judge::Judgement;
 use naps_geometry::sensor::observe;
 use naps_geometry::{Footprint, Mat3, Pose2, RangeBearing, Vec2, wrap_angle};
 use naps_hypotheses::{Association, Diagnostics, HypothesisTree, Scan, ScoreTerms, StepReport};
 use naps_scenario::rng::{MissionSeed, Purpose, poisson, standard_normal, uniform01};
 use naps_scenario::{Plan, World, sample_world};
-use navigator::Judgement;
 use serde::Serialize;
 
 /// How a mission ended.

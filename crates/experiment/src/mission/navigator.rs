@@ -1,8 +1,10 @@
 //! The estimator inside a [`super::Flight`]: what the control loop asks of
 //! it (the ML robot pose, the target's position in the ML map, what the ML
 //! associated this step) and the association history the truth is judged
-//! against — one seam, whichever [`Estimator`] flies.
+//! against — one seam, whichever [`Estimator`] flies. The judging itself is
+//! `judge.rs`, shared with the particle filter's histories.
 
+use super::judge::{Judgement, Truth, judge, judge_hypothesis};
 use super::particles::Particles;
 use super::{TraceHypothesis, mat3_row_major};
 use crate::estimator::Estimator;
@@ -11,76 +13,17 @@ use naps_baselines::{Baseline, BaselineError, Measurement, Method};
 use naps_ekf::SlamState;
 use naps_geometry::{Gaussian2, Mat3, Pose2, Vec2};
 use naps_hypotheses::{
-    Association, Diagnostics, FeatureOrigin, Hypothesis, HypothesisTree, Scan, ScoreTerms, StepReport, TreeError,
+    Association, Diagnostics, DistanceScale, FeatureOrigin, HypothesisTree, MatchCount, Scan, ScoreTerms, StepReport,
+    TreeError,
 };
 use naps_particle::{ParticleError, ParticleFilter};
 use naps_scenario::World;
 use naps_scenario::rng::{MissionSeed, Purpose};
 
-/// How strictly an association history is judged against the truth.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Judgement {
-    /// Every detection of true feature k matched to a-priori feature k, every
-    /// clutter detection a new feature: the one true history.
-    Exact,
-    /// No detection matched to a feature it did not come from: new features
-    /// are allowed anywhere (a gate may reject a true pairing), and a match
-    /// to a created feature is right when that feature was created from a
-    /// detection of the same source.
-    Consistent,
-}
-
-/// The true sources of every detection, `(step, sources)` for the steps with
-/// detections, in step order.
-pub(super) type Truth = [(u32, Vec<Option<usize>>)];
-
-/// Judges an association history — `history` newest step first, `origin` the
-/// origin of a feature index — against the truth.
-pub(super) fn judge<'h>(
-    mut history: impl Iterator<Item = (u32, &'h [Association])>,
-    origin: impl Fn(usize) -> Option<FeatureOrigin>,
-    truth: &Truth,
-    how: Judgement,
-) -> bool {
-    let source_of = |step: u32, j: usize| -> Option<Option<usize>> {
-        let i = truth.binary_search_by_key(&step, |(s, _)| *s).ok()?;
-        truth[i].1.get(j).copied()
-    };
-    for (step, sources) in truth.iter().rev() {
-        let Some((rec_step, associations)) = history.next() else { return false };
-        if rec_step != *step || associations.len() != sources.len() {
-            return false;
-        }
-        for (a, s) in associations.iter().zip(sources) {
-            let ok = match (a, how) {
-                (Association::New(_) | Association::Clutter, Judgement::Consistent) => true,
-                (Association::New(_) | Association::Clutter, Judgement::Exact) => s.is_none(),
-                (Association::Matched(f), _) => match origin(*f) {
-                    Some(FeatureOrigin::Prior(k)) => *s == Some(k),
-                    Some(FeatureOrigin::Created { step, measurement }) => {
-                        how == Judgement::Consistent && source_of(step, measurement) == Some(*s)
-                    }
-                    None => false,
-                },
-            };
-            if !ok {
-                return false;
-            }
-        }
-    }
-    history.next().is_none()
-}
-
-/// Judges a tree hypothesis' history.
-pub(super) fn judge_hypothesis(h: &Hypothesis, truth: &Truth, how: Judgement) -> bool {
-    let history = h.history().map(|r| (r.step, &*r.associations));
-    judge(history, |f| h.features().get(f).map(|i| i.origin), truth, how)
-}
-
 /// One EKF and one association per scan (`naps-baselines`), with the history
-/// the tree would have recorded for it.
+/// the tree would have recorded for it (opaque: reached through [`Navigator`]).
 #[derive(Debug, Clone)]
-pub(crate) struct Single {
+pub struct Single {
     baseline: Baseline,
     state: SlamState,
     /// Per feature of `state`, where it came from.
@@ -88,8 +31,10 @@ pub(crate) struct Single {
     /// Per step with measurements, what each was associated with.
     history: Vec<(u32, Vec<Association>)>,
     terms: ScoreTerms,
-    count_created: bool,
-    squared: bool,
+    /// Which matches count towards `N_f` (the tree's rule).
+    match_count: MatchCount,
+    /// The scale of `D` (the tree's rule).
+    distance: DistanceScale,
     unpaired: naps_baselines::Unpaired,
 }
 
@@ -102,7 +47,7 @@ impl Single {
             match (a, f) {
                 (Some(_), Some(f)) => {
                     let prior = matches!(self.origins.get(f), Some(FeatureOrigin::Prior(_)));
-                    self.terms.matches += u32::from(prior || self.count_created);
+                    self.terms.matches += u32::from(prior || self.match_count == MatchCount::All);
                     associations.push(Association::Matched(f));
                 }
                 (None, Some(f)) => {
@@ -113,7 +58,7 @@ impl Single {
             }
         }
         let d = outcome.mahalanobis_sq;
-        self.terms.mahalanobis += if self.squared { d } else { 0.5 * d };
+        self.terms.mahalanobis += self.distance.apply(d);
         if !associations.is_empty() {
             self.history.push((step, associations));
         }
@@ -121,9 +66,15 @@ impl Single {
     }
 }
 
-/// The estimator of a flight.
+/// The estimator of a flight: the documented estimator seam (an API
+/// boundary). The mission loop ([`super::Flight`]) and the recorded-data
+/// experiment (`naps-realdata`) step every estimator through it and ask it
+/// only what a navigator knows (the ML robot, a feature's position, what the
+/// ML associated); neither matches on its variants. A closed enum while the
+/// set of estimators is closed: the compiler's exhaustiveness makes each
+/// method's match a checklist when one is added.
 #[derive(Debug, Clone)]
-pub(crate) enum Navigator {
+pub enum Navigator {
     /// The hypothesis tree under one scorer.
     Tree(Box<HypothesisTree>),
     /// A single-hypothesis filter.
@@ -133,7 +84,7 @@ pub(crate) enum Navigator {
 }
 
 /// Why a navigator's step failed.
-pub(crate) enum StepFailure {
+pub enum StepFailure {
     /// The estimator cannot go on (every hypothesis failed, or the single
     /// filter's update failed numerically): the mission ends `Extinct`.
     Extinct,
@@ -154,8 +105,8 @@ impl Navigator {
 
     /// The estimator `estimator` at a believed start `start` (covariance
     /// `start_cov`) with the a-priori map `prior_map`: the seam a driver of
-    /// recorded data uses (`crate::realdata`), with the same estimators.
-    pub(crate) fn at(
+    /// recorded data uses (`naps-realdata`), with the same estimators.
+    pub fn at(
         prep: &Prepared,
         estimator: Estimator,
         start: Pose2,
@@ -177,22 +128,21 @@ impl Navigator {
         for g in prior_map {
             state.add_prior_feature(g).map_err(TreeError::from)?;
         }
-        let cfg = &prep.config;
         Ok(Navigator::Single(Box::new(Single {
             baseline: prep.baseline(method),
             state,
             origins: (0..prior_map.len()).map(FeatureOrigin::Prior).collect(),
             history: Vec::new(),
             terms: ScoreTerms::default(),
-            count_created: cfg.estimator.count_created_matches,
-            squared: matches!(cfg.estimator.distance, naps_scenario::Distance::Squared),
+            match_count: prep.match_count(),
+            distance: prep.distance(),
             unpaired: naps_baselines::Unpaired::NewFeature,
         })))
     }
 
     /// A single filter that drops its unpaired measurements instead of
     /// mapping them (the counterpart of the tree's `Unmatched::Clutter`).
-    pub(crate) fn discarding_unpaired(mut self) -> Self {
+    pub fn discarding_unpaired(mut self) -> Self {
         if let Navigator::Single(s) = &mut self {
             s.unpaired = naps_baselines::Unpaired::Discard;
         }
@@ -201,7 +151,7 @@ impl Navigator {
 
     /// A tree of the given configuration (a scorer's, or one with its own
     /// negative-information model) at a believed start.
-    pub(crate) fn with_tree(
+    pub fn with_tree(
         config: naps_hypotheses::TreeConfig,
         start: Pose2,
         start_cov: &Mat3,
@@ -211,7 +161,7 @@ impl Navigator {
     }
 
     /// The tree, if the estimator is one.
-    pub(crate) fn tree(&self) -> Option<&HypothesisTree> {
+    pub fn tree(&self) -> Option<&HypothesisTree> {
         match self {
             Navigator::Tree(t) => Some(t),
             Navigator::Single(_) | Navigator::Particle(_) => None,
@@ -219,13 +169,7 @@ impl Navigator {
     }
 
     /// One step; the tree's report, or `None` for a single filter.
-    pub(crate) fn step(
-        &mut self,
-        step: u32,
-        u: &Pose2,
-        q: &Mat3,
-        scan: &Scan,
-    ) -> Result<Option<StepReport>, StepFailure> {
+    pub fn step(&mut self, step: u32, u: &Pose2, q: &Mat3, scan: &Scan) -> Result<Option<StepReport>, StepFailure> {
         match self {
             Navigator::Tree(tree) => match tree.step(u, q, scan) {
                 Ok(report) => Ok(Some(report)),
@@ -248,7 +192,7 @@ impl Navigator {
     }
 
     /// The ML robot pose and its covariance.
-    pub(crate) fn robot(&self) -> (Pose2, Mat3) {
+    pub fn robot(&self) -> (Pose2, Mat3) {
         match self {
             Navigator::Tree(t) => (t.ml().robot(), t.ml().robot_cov()),
             Navigator::Single(s) => (s.state.robot(), s.state.robot_cov()),
@@ -257,7 +201,7 @@ impl Navigator {
     }
 
     /// The position of a-priori feature `k` in the ML map.
-    pub(crate) fn feature_position(&self, k: usize) -> Option<Vec2> {
+    pub fn feature_position(&self, k: usize) -> Option<Vec2> {
         match self {
             Navigator::Tree(t) => t.ml().feature_position(k),
             Navigator::Single(s) => s.state.feature(k).ok(),
@@ -266,7 +210,7 @@ impl Navigator {
     }
 
     /// What the ML hypothesis associated at `step` (if it had measurements).
-    pub(crate) fn associations_at(&self, step: u32) -> Option<&[Association]> {
+    pub fn associations_at(&self, step: u32) -> Option<&[Association]> {
         match self {
             Navigator::Tree(t) => t.ml().associations_at(step),
             Navigator::Single(s) => s.history.last().filter(|(k, _)| *k == step).map(|(_, a)| a.as_slice()),
@@ -276,7 +220,7 @@ impl Navigator {
 
     /// The ML hypothesis' whole association history, `(step, associations)`
     /// for the steps with measurements, oldest first.
-    pub(crate) fn ml_history(&self) -> Vec<(u32, Vec<Association>)> {
+    pub fn ml_history(&self) -> Vec<(u32, Vec<Association>)> {
         let mut out: Vec<(u32, Vec<Association>)> = match self {
             Navigator::Tree(t) => t.ml().history().map(|r| (r.step, r.associations.to_vec())).collect(),
             Navigator::Single(s) => s.history.iter().rev().cloned().collect(),
@@ -287,12 +231,17 @@ impl Navigator {
     }
 
     /// Hypotheses alive.
-    pub(crate) fn len(&self) -> usize {
+    pub fn len(&self) -> usize {
         match self {
             Navigator::Tree(t) => t.hypotheses().len(),
             Navigator::Single(_) => 1,
             Navigator::Particle(p) => p.len(),
         }
+    }
+
+    /// Whether no hypothesis is alive (never, while the estimator can step).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// Rank of the first hypothesis whose history passes `how`.
@@ -378,7 +327,7 @@ impl Navigator {
         }
     }
 
-    /// The tree's counters (zero for a single filter).
+    /// The particle filter's counters (`None` for the tree and a single filter).
     pub(super) fn particle_diagnostics(&self) -> Option<super::ParticleDiagnostics> {
         match self {
             Navigator::Particle(p) => Some(p.diagnostics()),
@@ -386,7 +335,8 @@ impl Navigator {
         }
     }
 
-    pub(crate) fn diagnostics(&self) -> Diagnostics {
+    /// The tree's counters (zero for a single filter and a particle filter).
+    pub fn diagnostics(&self) -> Diagnostics {
         match self {
             Navigator::Tree(t) => *t.diagnostics(),
             Navigator::Single(_) | Navigator::Particle(_) => Diagnostics::default(),
