@@ -4,7 +4,8 @@
 use naps_baselines::{Baseline, MeasurementNoise, Method};
 use naps_geometry::Sector;
 use naps_hypotheses::{
-    DistanceScale, GridSettings, MatchCount, MatchReward, NiMethod, NiSettings, NiState, Scorer, TreeConfig,
+    DistanceScale, GridSettings, MatchCount, MatchReward, NewFeatureRule, NiFactors, NiFeatures, NiMethod, NiSettings,
+    NiState, Scorer, TreeConfig,
 };
 use naps_negative_info::exact::Exact;
 use naps_negative_info::monte_carlo::MonteCarlo;
@@ -70,10 +71,26 @@ impl Prepared {
                     naps_scenario::NiState::Prior => NiState::Prior,
                 },
                 two_state: None,
+                factors: match ni.factors {
+                    naps_scenario::NiFactors::PerMeasurement => NiFactors::PerMeasurement,
+                    naps_scenario::NiFactors::PerSweep => NiFactors::PerSweep,
+                },
+                features: match ni.created_features {
+                    naps_scenario::CreatedFeatures::Included => NiFeatures::All,
+                    naps_scenario::CreatedFeatures::Excluded => NiFeatures::APriori,
+                },
             },
-            max_assignments: config.estimator.max_assignments,
+            // 0: no cap.
+            max_assignments: match config.estimator.max_assignments {
+                0 => usize::MAX,
+                cap => cap,
+            },
             children: naps_hypotheses::Children::All,
             unmatched: naps_hypotheses::Unmatched::NewFeature,
+            new_feature: match config.estimator.new_feature {
+                naps_scenario::NewFeature::Always => NewFeatureRule::Always,
+                naps_scenario::NewFeature::IfIncompatible => NewFeatureRule::IfIncompatible,
+            },
             distance: match config.estimator.distance {
                 naps_scenario::Distance::Squared => DistanceScale::Squared,
                 naps_scenario::Distance::HalfSquared => DistanceScale::HalfSquared,

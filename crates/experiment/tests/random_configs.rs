@@ -10,9 +10,9 @@ use naps_experiment::mission::{Trace, fly};
 use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::Scorer;
 use naps_scenario::{
-    Approach, Config, ConfigError, Distance, EstimatorConfig, Ingress, MatchReward, MissionConfig, MissionSeed,
-    NegativeInfoConfig, NiMethod, NiState, OdometryModel, Plan, RobotConfig, SensorConfig, WorldConfig, sample_world,
-    survey_length,
+    Approach, Config, ConfigError, CreatedFeatures, DEFAULT_GREEDY_BELIEF, Distance, EstimatorConfig, GreedyTrigger,
+    Ingress, MatchReward, MissionConfig, MissionSeed, NegativeInfoConfig, NewFeature, NiFactors, NiMethod, NiState,
+    OdometryModel, Plan, RobotConfig, SensorConfig, WorldConfig, sample_world, survey_length,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as ProptestConfig, RngSeed};
@@ -123,7 +123,8 @@ prop_compose! {
         gate in open_unit(),
         min_score in or_hostile(prop_oneof![4 => Just(-1e4), 1 => log_uniform(1e-3, 1e9).prop_map(|x| -x)]),
         created in any::<bool>(),
-        assignments in prop_oneof![20 => 1usize..=64, 1 => Just(0usize)],
+        // 0 is "no cap" (valid); beyond 10⁶ is the invalid value.
+        assignments in prop_oneof![20 => 1usize..=64, 1 => Just(1_000_001usize)],
         squared in any::<bool>(),
         per_feature in any::<bool>(),
         particles in 1usize..=50,
@@ -133,7 +134,8 @@ prop_compose! {
             gate_probability: gate, min_score, count_created_matches: created,
             max_assignments: assignments, particles, particle_resample_below: resample_below,
             distance: if squared { Distance::Squared } else { Distance::HalfSquared },
-            match_reward: if per_feature { MatchReward::PerFeature } else { MatchReward::PerMatch } }
+            match_reward: if per_feature { MatchReward::PerFeature } else { MatchReward::PerMatch },
+            new_feature: NewFeature::Always }
     }
 }
 
@@ -155,7 +157,8 @@ prop_compose! {
         NegativeInfoConfig { method, prior_visibility, iir_gain, ellipse_probability: ellipse, mc_points: points,
             mc_seed: u64::from(seed), exact_tolerance: tolerance, grid_cell: cell, grid_confirm_detections: confirm,
             grid_prior_scans: prior_scans, min_miss_probability: floor,
-            evaluate_on: if prior { NiState::Prior } else { NiState::Posterior } }
+            evaluate_on: if prior { NiState::Prior } else { NiState::Posterior },
+            factors: NiFactors::PerMeasurement, created_features: CreatedFeatures::Included }
     }
 }
 
@@ -173,7 +176,8 @@ prop_compose! {
         // later case of the fixed seed (tests/table4_2.rs flies the compass options).
         MissionConfig { plan, waypoint_spacing: 3.0, survey_overshoot: overshoot, survey_offset,
             ingress: Ingress::South, seek_max_step: seek_step, seek_max_steps: seek_steps,
-            approach: Approach::Direct, approach_distance: 10.0, arrive_radius: arrive, success_radius: success }
+            approach: Approach::Direct, approach_distance: 10.0, arrive_radius: arrive, success_radius: success,
+            greedy_trigger: GreedyTrigger::Matched, greedy_belief: DEFAULT_GREEDY_BELIEF }
     }
 }
 

@@ -209,6 +209,45 @@ pub enum Unmatched {
     Clutter,
 }
 
+/// How many miss factors an unmatched feature contributes per measurement
+/// (docs/MODEL.md, "NI factors per step").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NiFactors {
+    /// One: `ln(1 − v̂·P_f)`, `P_f` the mass of the union of the sweeps'
+    /// sectors (thesis §3.3.1: the "whole area sensed during measurement z_t").
+    PerMeasurement,
+    /// One per sweep: `Σ_i ln(1 − v̂·P_f(sweep i))`, while the match reward
+    /// stays one `λ` per measurement (thesis §3.3.3: `ŝ_f` counts scans).
+    /// With one sweep, the same as [`NiFactors::PerMeasurement`], bit for bit.
+    PerSweep,
+}
+
+/// Which features contribute miss terms to `C_neg` (docs/MODEL.md,
+/// "created features in C_neg").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NiFeatures {
+    /// Every feature of the parent, a-priori or created (from the step after
+    /// its creation).
+    All,
+    /// The a-priori features only (thesis Fig. 3-1 counts the a-priori X's).
+    APriori,
+}
+
+/// When the star branch of an unmatched measurement adds a feature
+/// (docs/MODEL.md, "new feature for an unmatched measurement").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NewFeatureRule {
+    /// Always (thesis §4.1.2: the star node is "a new feature in the map").
+    Always,
+    /// Only when no feature of the parent is individually compatible with the
+    /// measurement (the base simulator's `slam.m`); otherwise the star
+    /// discards the measurement, as [`Unmatched::Clutter`] does.
+    IfIncompatible,
+}
+
 /// Settings of the negative-information term.
 #[derive(Debug, Clone)]
 pub struct NiSettings {
@@ -227,6 +266,10 @@ pub struct NiSettings {
     /// `v̂` by the two-state (bursty-miss) model instead of the IIR filter of
     /// gain `iir_gain` (`None`: the thesis' filter; `v_ap` is then not used).
     pub two_state: Option<naps_negative_info::TwoStateVisibility>,
+    /// One miss factor per measurement or one per sweep (per-scan methods).
+    pub factors: NiFactors,
+    /// Which features contribute miss terms (per-scan methods).
+    pub features: NiFeatures,
 }
 
 /// Everything the tree needs to branch, score and prune.
@@ -264,10 +307,12 @@ pub struct TreeConfig {
     /// at the measured range for a new feature.
     pub range_noise_per_metre: f64,
     /// Safety cap on joint assignments enumerated per hypothesis and step
-    /// (counted in the diagnostics when reached).
+    /// (counted in the diagnostics when reached); `usize::MAX`: no cap.
     pub max_assignments: usize,
     /// Which joint assignments become children ([`Children::All`] in the simulator).
     pub children: Children,
     /// What an unmatched measurement becomes ([`Unmatched::NewFeature`] in the simulator).
     pub unmatched: Unmatched,
+    /// With [`Unmatched::NewFeature`]: whether every star adds a feature.
+    pub new_feature: NewFeatureRule,
 }

@@ -10,10 +10,11 @@
 //! | role | what it does | here |
 //! |---|---|---|
 //! | predictor | `x_r ← x_r ⊕ u` for every leaf | [`HypothesisTree::step`] → `SlamState::predict` |
-//! | hypothesiser | features individually compatible with each measurement, `νᵀS⁻¹ν ≤ χ²₂(0.95)` | `tree::HypothesisTree::branch` |
-//! | associator | every joint assignment of distinct features or the star (new feature), joint compatibility `χ²_{2k}(0.95)` | `tree::enumerate`, `branch` |
-//! | scorer | `score_t = −D + λ·N_f (+ C_neg)`, `D = ½·ν_Jᵀ S_J⁻¹ ν_J` | `plan_child`, [`Scorer::rank`] |
-//! | negative information | `C_neg = Σ_{f unmatched} ln(1 − v̂_f·P_f)`, or the grid's change of `Σ ln P(not confirmed)` | `negative_information` (uses `naps-negative-info`) |
+//! | hypothesiser | features individually compatible with each measurement, `νᵀS⁻¹ν ≤ χ²₂(0.95)` | `tree/branch.rs` `hypothesise` |
+//! | associator | every joint assignment of distinct features or the star (a new feature; with [`NewFeatureRule::IfIncompatible`] only where no feature is compatible), or the `k` best | `associate_all`, `associate_best` |
+//! | joint gate | joint compatibility `χ²_{2k}(0.95)` | `joint_gate` |
+//! | scorer | `score_t = −D + λ·N_f (+ C_neg)`, `D = ν_Jᵀ S_J⁻¹ ν_J` or its half ([`DistanceScale`]) | `plan_child`, [`Scorer::rank`] |
+//! | negative information | `C_neg = Σ_{f unmatched} ln(1 − v̂_f·P_f)` (per measurement, or per sweep: [`NiFactors`]), or the grid's change of `Σ ln P(not confirmed)` | `negative_information` (uses `naps-negative-info`) |
 //! | pruner | minimum score; rank; Bhattacharyya of robot poses against higher-ranked survivors `> χ_B`; cap `H` | `prune` |
 //! | updater | Joseph-form update of the survivors, augmentation for stars | `materialise` |
 //!
@@ -51,8 +52,8 @@ mod hypothesis;
 mod tree;
 
 pub use config::{
-    Children, DistanceScale, GridSettings, MatchCount, MatchReward, NiMethod, NiSettings, NiState, Scorer,
-    SharedProbability, TreeConfig, Unmatched,
+    Children, DistanceScale, GridSettings, MatchCount, MatchReward, NewFeatureRule, NiFactors, NiFeatures, NiMethod,
+    NiSettings, NiState, Scorer, SharedProbability, TreeConfig, Unmatched,
 };
 pub use diagnostics::{Diagnostics, StepReport};
 pub use hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms, StepAssociations};

@@ -1,6 +1,7 @@
 //! The step of the tree: predict, branch, score, prune, materialise.
 
 mod bounds;
+mod branch;
 mod explain;
 mod kbest;
 mod lazy;
@@ -10,11 +11,11 @@ mod prune;
 pub use explain::{ExplainError, FeatureEvidence};
 
 use crate::TreeError;
-use crate::config::{Children, MatchCount, MatchReward, NiMethod, NiState, TreeConfig, Unmatched};
+use crate::config::{MatchCount, MatchReward, NiMethod, NiState, TreeConfig, Unmatched};
 use crate::diagnostics::{Diagnostics, StepReport};
 use crate::hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms};
-use bounds::{ChildFrame, Gate, ParentBounds};
-use naps_ekf::{JointInnovation, Pairing, PredictedMeasurement, SlamState};
+use bounds::{ChildFrame, ParentBounds};
+use naps_ekf::{JointInnovation, SlamState};
 use naps_geometry::{Footprint, Gaussian2, Mat3, Pose2, RangeBearing, chi2_quantile};
 use naps_negative_info::grid::ScanGrid;
 use naps_negative_info::visibility::{TwoStateVisibility, VisibilityFilter, VisibilityModel};
@@ -115,6 +116,9 @@ struct ChildPlan {
     unseen_in_view: Vec<usize>,
     /// Grid method: the new NI term of each existing feature.
     grid_terms: Vec<f64>,
+    /// Per measurement, whether its star adds no feature
+    /// ([`crate::NewFeatureRule::IfIncompatible`]); empty: every star adds one.
+    star_is_clutter: Box<[bool]>,
 }
 
 /// The multi-hypothesis tree (see the crate docs).
@@ -262,6 +266,12 @@ impl HypothesisTree {
         w.into_iter().map(|x| x / sum).collect()
     }
 
+    /// The ML hypothesis' share of the belief, `beliefs()[0]`, without the vector.
+    pub fn ml_belief(&self) -> f64 {
+        let best = self.hypotheses[0].rank_score;
+        1.0 / self.hypotheses.iter().map(|h| (h.rank_score - best).exp()).sum::<f64>()
+    }
+
     fn jc_gate(&mut self, k: usize) -> Result<f64, TreeError> {
         while self.jc_gates.len() < k {
             let dof = 2 * (self.jc_gates.len() + 1);
@@ -365,160 +375,6 @@ impl HypothesisTree {
         self.hypotheses = hypotheses;
     }
 
-    /// Every gated joint assignment of `scan` under `parent` becomes a plan;
-    /// returns the parent's NI prefilter data.
-    fn branch(
-        &mut self,
-        pi: usize,
-        parent: &Hypothesis,
-        scan: &Scan,
-        groups: &[(usize, Vec<usize>)],
-        plans: &mut Vec<ChildPlan>,
-        diag: &mut Diagnostics,
-    ) -> Result<Option<ParentBounds>, TreeError> {
-        let cfg = &self.config;
-        let m = scan.measurements.len();
-        // Hypothesiser: individually compatible features of each measurement,
-        // predicted from the sweep that took it (measurements grouped by sweep).
-        let mut candidates: Vec<Vec<(usize, PredictedMeasurement)>> = vec![Vec::new(); m];
-        if m > 0 {
-            let gate = Gate::new(&parent.state, &cfg.measurement_noise, cfg.range_noise_per_metre, self.ic_gate);
-            let sites: Vec<_> = groups.iter().map(|(_, js)| gate.site(scan.mount(js[0]))).collect();
-            for f in 0..parent.state.n_features() {
-                for ((_, js), site) in groups.iter().zip(&sites) {
-                    let zs = js.iter().map(|&j| &scan.measurements[j]);
-                    if gate.certainly_incompatible(&parent.state, f, site, zs) {
-                        continue;
-                    }
-                    let r = match cfg.range_noise_per_metre {
-                        0.0 => cfg.measurement_noise,
-                        _ => match parent.state.feature(f) {
-                            Ok(mean) => cfg.noise_at((mean - site.pose.position()).norm()),
-                            Err(_) => cfg.measurement_noise,
-                        },
-                    };
-                    let pm = match parent.state.predict_measurement_mounted(
-                        f,
-                        &r,
-                        &gate.robot,
-                        &gate.robot_cov,
-                        &site.mount,
-                    ) {
-                        Ok(pm) => pm,
-                        Err(_) => {
-                            diag.gate_failures += 1;
-                            continue;
-                        }
-                    };
-                    for &j in js {
-                        match pm.mahalanobis_sq(&scan.measurements[j]) {
-                            Ok(d2) if d2 <= self.ic_gate => candidates[j].push((f, pm)),
-                            Ok(_) => {}
-                            Err(_) => diag.gate_failures += 1,
-                        }
-                    }
-                }
-            }
-        }
-        // Associator: joint assignments of distinct features or the star.
-        let mut assignments: Vec<Box<[Option<usize>]>> = Vec::new();
-        match self.config.children {
-            Children::All => {
-                let mut current = vec![None; m];
-                let mut capped = false;
-                enumerate(&candidates, 0, &mut current, &mut assignments, self.config.max_assignments, &mut capped);
-                if capped {
-                    diag.assignment_cap_hits += 1;
-                }
-            }
-            Children::Best(k) => {
-                let features: Vec<Vec<usize>> =
-                    candidates.iter().map(|c| c.iter().map(|(f, _)| *f).collect()).collect();
-                let scores: Vec<Vec<f64>> = candidates
-                    .iter()
-                    .enumerate()
-                    .map(|(j, c)| {
-                        c.iter()
-                            .map(|(f, pm)| {
-                                let d2 = pm.mahalanobis_sq(&scan.measurements[j]).unwrap_or(f64::INFINITY);
-                                let reward = if self.rewarded(parent, *f) { cfg.match_weight } else { 0.0 };
-                                reward - cfg.distance.apply(d2)
-                            })
-                            .collect()
-                    })
-                    .collect();
-                // Only jointly compatible assignments count towards the k
-                // (the all-star one always is), so the k kept are children.
-                if m > 0 {
-                    self.jc_gate(m)?;
-                }
-                let gates = &self.jc_gates;
-                let mut rejected = 0u64;
-                let compatible = |a: &[Option<usize>]| {
-                    let mut pairings = Vec::new();
-                    let mut predicted = Vec::new();
-                    for (j, f) in a.iter().enumerate() {
-                        let Some(f) = *f else { continue };
-                        pairings.push(Pairing { feature: f, z: scan.measurements[j] });
-                        if let Some((_, pm)) = candidates[j].iter().find(|(cf, _)| *cf == f) {
-                            predicted.push(*pm);
-                        }
-                    }
-                    if pairings.is_empty() {
-                        return true;
-                    }
-                    let ok = parent
-                        .state
-                        .joint_innovation_from(predicted, &pairings)
-                        .is_ok_and(|ji| ji.mahalanobis_sq() <= gates[pairings.len() - 1]);
-                    rejected += u64::from(!ok);
-                    ok
-                };
-                assignments = kbest::best(&features, &scores, k, compatible);
-                diag.joint_rejections += rejected;
-            }
-        }
-        let bounds = self.parent_bounds(parent);
-        let footprint = scan.footprint.unwrap_or_else(|| Footprint::single(self.config.sector));
-        let ni_floor = self.ni_floor(parent);
-        for assignment in assignments {
-            let mut pairings = Vec::new();
-            let mut predicted = Vec::new();
-            for (j, a) in assignment.iter().enumerate() {
-                if let Some(f) = *a {
-                    pairings.push(Pairing { feature: f, z: scan.measurements[j] });
-                    // The candidate list holds f's prediction.
-                    if let Some((_, pm)) = candidates[j].iter().find(|(cf, _)| *cf == f) {
-                        predicted.push(*pm);
-                    }
-                }
-            }
-            let k = pairings.len();
-            let ji = if k == 0 {
-                None
-            } else {
-                match parent.state.joint_innovation_from(predicted, &pairings) {
-                    Ok(ji) => {
-                        if ji.mahalanobis_sq() > self.jc_gate(k)? {
-                            diag.joint_rejections += 1;
-                            continue;
-                        }
-                        Some(ji)
-                    }
-                    Err(_) => {
-                        diag.joint_failures += 1;
-                        continue;
-                    }
-                }
-            };
-            match self.plan_child(pi, parent, assignment, ji, bounds.as_ref(), &footprint, ni_floor) {
-                Some(plan) => plans.push(plan),
-                None => diag.non_finite_scores += 1,
-            }
-        }
-        Ok(bounds)
-    }
-
     /// Whether a match of feature `f` of `parent` earns the reward `λ` (`N_f` counts it).
     fn rewarded(&self, parent: &Hypothesis, f: usize) -> bool {
         let cfg = &self.config;
@@ -549,6 +405,7 @@ impl HypothesisTree {
         bounds: Option<&ParentBounds>,
         footprint: &Footprint,
         ni_floor: Option<f64>,
+        star_is_clutter: &[bool],
     ) -> Option<ChildPlan> {
         let cfg = &self.config;
         let d = ji.as_ref().map_or(0.0, |j| cfg.distance.apply(j.mahalanobis_sq()));
@@ -587,6 +444,7 @@ impl HypothesisTree {
                     robot_cov,
                     unseen_in_view,
                     grid_terms,
+                    star_is_clutter: star_is_clutter.into(),
                 });
             }
         }
@@ -617,6 +475,7 @@ impl HypothesisTree {
             robot_cov,
             unseen_in_view,
             grid_terms,
+            star_is_clutter: star_is_clutter.into(),
         })
     }
 
@@ -646,7 +505,9 @@ impl HypothesisTree {
                     }
                     associations.push(Association::Matched(f));
                 }
-                None if cfg.unmatched == Unmatched::Clutter => associations.push(Association::Clutter),
+                None if cfg.unmatched == Unmatched::Clutter || plan.star_is_clutter.get(j) == Some(&true) => {
+                    associations.push(Association::Clutter)
+                }
                 None => {
                     let z = &scan.measurements[j];
                     let idx = h.state.augment_mounted(z, &cfg.noise_at(z.range), &scan.mount(j))?;
@@ -720,35 +581,6 @@ fn copy_for_child(parent: &Hypothesis, plan: &ChildPlan) -> Result<Hypothesis, T
         history: parent.history.clone(),
         grid: parent.grid.clone(),
     })
-}
-
-/// Depth-first enumeration of joint assignments: measurement `j` takes each
-/// unused compatible feature in index order, then the star.
-fn enumerate(
-    candidates: &[Vec<(usize, PredictedMeasurement)>],
-    j: usize,
-    current: &mut Vec<Option<usize>>,
-    out: &mut Vec<Box<[Option<usize>]>>,
-    cap: usize,
-    capped: &mut bool,
-) {
-    if out.len() >= cap {
-        *capped = true;
-        return;
-    }
-    if j == candidates.len() {
-        out.push(current.clone().into_boxed_slice());
-        return;
-    }
-    for &(f, _) in &candidates[j] {
-        if current[..j].contains(&Some(f)) {
-            continue;
-        }
-        current[j] = Some(f);
-        enumerate(candidates, j + 1, current, out, cap, capped);
-    }
-    current[j] = None;
-    enumerate(candidates, j + 1, current, out, cap, capped);
 }
 
 fn check_finite(what: &'static str, values: &[f64]) -> Result<(), TreeError> {

@@ -5,15 +5,17 @@
 //! scores to the last bit, the same step reports and counters — over many
 //! random missions with fixed seeds, under NAPS and UMS, for the exact, Monte
 //! Carlo and a misbehaving custom method, the IIR and two-state visibility,
-//! prior and posterior evaluation, swept footprints, small caps and minimum
-//! scores the children straddle.
+//! prior and posterior evaluation, swept footprints with one miss factor per
+//! measurement or per sweep, created features in or out of `C_neg`, both
+//! new-feature rules, small caps and minimum scores the children straddle.
 #![allow(clippy::unwrap_used)]
 
 mod common;
 use common::{diag3, iso, noise};
 use naps_geometry::{Footprint, Gaussian2, Pose2, RangeBearing, Sector, Vec2};
 use naps_hypotheses::{
-    Children, HypothesisTree, NiMethod, NiState, Scan, Scorer, StepReport, TreeConfig, TreeError, Unmatched,
+    Children, HypothesisTree, NewFeatureRule, NiFactors, NiFeatures, NiMethod, NiState, Scan, Scorer, StepReport,
+    TreeConfig, TreeError, Unmatched,
 };
 use naps_negative_info::exact::Exact;
 use naps_negative_info::monte_carlo::MonteCarlo;
@@ -59,11 +61,24 @@ struct Probe {
 
 impl FootprintProbability for Probe {
     fn probability(&self, g: &Gaussian2, sector: &Sector) -> f64 {
-        self.inner.probability(g, sector)
+        // Per-sweep factors ask for each sweep's sector.
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        self.wild(g, self.inner.probability(g, sector))
     }
     fn swept_probability(&self, g: &Gaussian2, footprint: &Footprint) -> f64 {
         self.calls.fetch_add(1, Ordering::Relaxed);
-        let p = self.inner.swept_probability(g, footprint);
+        self.wild(g, self.inner.swept_probability(g, footprint))
+    }
+    fn negligible_beyond(&self) -> Option<f64> {
+        if self.wild { None } else { self.inner.negligible_beyond() }
+    }
+    fn name(&self) -> &str {
+        "probe"
+    }
+}
+
+impl Probe {
+    fn wild(&self, g: &Gaussian2, p: f64) -> f64 {
         if !self.wild {
             return p;
         }
@@ -75,12 +90,6 @@ impl FootprintProbability for Probe {
             3 => 1.5 * p + 0.2,
             _ => p,
         }
-    }
-    fn negligible_beyond(&self) -> Option<f64> {
-        if self.wild { None } else { self.inner.negligible_beyond() }
-    }
-    fn name(&self) -> &str {
-        "probe"
     }
 }
 
@@ -107,6 +116,9 @@ fn random_config(rng: &mut Rng, probe: &Arc<Probe>) -> TreeConfig {
     if rng.next().is_multiple_of(3) {
         ni.two_state = Some(TwoStateVisibility::new(0.9, rng.range(0.1, 0.8), 0.7).unwrap());
     }
+    ni.factors = rng.pick(&[NiFactors::PerMeasurement, NiFactors::PerSweep]);
+    ni.features = rng.pick(&[NiFeatures::All, NiFeatures::All, NiFeatures::APriori]);
+    c.new_feature = rng.pick(&[NewFeatureRule::Always, NewFeatureRule::IfIncompatible]);
     c
 }
 

@@ -58,6 +58,19 @@ impl VisibilityFilter {
         let y = if detected { 1.0 } else { 0.0 };
         clamp_unit(a * y + (1.0 - a) * clamp_unit(v))
     }
+
+    /// The `v` that [`VisibilityFilter::update`] turned into `after`:
+    /// `(after − a·y)/(1 − a)`, clamped to `[0, 1]`; `None` for `a = 1`, whose
+    /// update keeps nothing of `v`.
+    #[inline]
+    pub fn before_update(&self, after: f64, detected: bool) -> Option<f64> {
+        let kept = 1.0 - clamp_unit(self.gain);
+        if kept == 0.0 {
+            return None;
+        }
+        let y = if detected { clamp_unit(self.gain) } else { 0.0 };
+        Some(clamp_unit((after - y) / kept))
+    }
 }
 
 /// The two-state ("bursty") visibility: `v̂` is `after_detection` after a
@@ -174,6 +187,18 @@ impl VisibilityModel {
         match self {
             VisibilityModel::Iir(f) => f.update(v, detected),
             VisibilityModel::TwoState(t) => t.update(v, detected),
+        }
+    }
+
+    /// The `v̂` before [`VisibilityModel::update`] made `after` of it, or
+    /// `None` when the update forgets it: the IIR filter at gain 1, and the
+    /// two-state model always (its `v̂` is the last frame's state, whatever
+    /// came before).
+    #[inline]
+    pub fn before_update(&self, after: f64, detected: bool) -> Option<f64> {
+        match self {
+            VisibilityModel::Iir(f) => f.before_update(after, detected),
+            VisibilityModel::TwoState(_) => None,
         }
     }
 }

@@ -70,3 +70,22 @@ fn two_state_validation_names_the_field_and_value() {
     let e = TwoStateVisibility::from_markov(0.3, 0.0).unwrap_err();
     assert!(matches!(e, NiError::OutOfRange { what: "P(detect | missed before)", value: 0.0, .. }));
 }
+
+#[test]
+fn before_update_undoes_the_iir_filter_and_says_when_a_model_forgets() {
+    for gain in [0.0, 0.1, 0.5, 0.9] {
+        let model = VisibilityModel::Iir(VisibilityFilter::new(gain).unwrap());
+        for v in [0.0, 0.3, 0.9, 1.0] {
+            for detected in [false, true] {
+                let back = model.before_update(model.update(v, detected), detected).unwrap();
+                assert!((back - v).abs() <= 1e-15, "a = {gain}, v = {v}, y = {detected}: {back}");
+            }
+        }
+    }
+    // A gain of 1 keeps nothing of v; the two-state model never does.
+    assert_eq!(VisibilityModel::Iir(VisibilityFilter::new(1.0).unwrap()).before_update(0.0, false), None);
+    let chain = VisibilityModel::TwoState(TwoStateVisibility::new(0.9, 0.3, 0.5).unwrap());
+    for detected in [false, true] {
+        assert_eq!(chain.before_update(chain.update(0.7, detected), detected), None);
+    }
+}

@@ -137,6 +137,9 @@ pub struct EstimatorConfig {
     /// The particle filter resamples when its effective sample size falls
     /// below this fraction of the particles.
     pub particle_resample_below: f64,
+    /// When the star branch of a measurement adds a feature (optional key; default `always`).
+    #[serde(default, skip_serializing_if = "NewFeature::is_default")]
+    pub new_feature: NewFeature,
 }
 
 /// How `P_f` and the negative-information term are computed (docs/MODEL.md).
@@ -167,6 +170,13 @@ pub struct NegativeInfoConfig {
     pub min_miss_probability: f64,
     /// Whether `C_neg` is evaluated on the updated (posterior) or predicted (prior) estimate.
     pub evaluate_on: NiState,
+    /// One miss factor per measurement, or one per sweep (optional key; default `per_measurement`).
+    #[serde(default, skip_serializing_if = "NiFactors::is_default")]
+    pub factors: NiFactors,
+    /// Whether features created during the mission contribute miss terms
+    /// (optional key; default `included`).
+    #[serde(default, skip_serializing_if = "CreatedFeatures::is_default")]
+    pub created_features: CreatedFeatures,
 }
 
 /// The mission plan and its end (docs/MODEL.md).
@@ -195,7 +205,17 @@ pub struct MissionConfig {
     pub arrive_radius: f64,
     /// `d_s`: success radius, metres.
     pub success_radius: f64,
+    /// What starts the seek of `greedy_if_see_target` (optional key; default `matched`).
+    #[serde(default, skip_serializing_if = "GreedyTrigger::is_default")]
+    pub greedy_trigger: GreedyTrigger,
+    /// With `greedy_trigger = "belief"`: the belief the ML hypothesis must
+    /// hold (optional key; default 0.9).
+    #[serde(default = "default_greedy_belief", skip_serializing_if = "is_default_greedy_belief")]
+    pub greedy_belief: f64,
 }
+
+pub use crate::readings::{CreatedFeatures, DEFAULT_GREEDY_BELIEF, GreedyTrigger, NewFeature, NiFactors};
+use crate::readings::{default_greedy_belief, is_default_greedy_belief};
 
 /// The method that computes `P_f` (docs/MODEL.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -509,6 +529,9 @@ pub struct OptionalKey {
     pub comment: &'static str,
     /// The value shown in the commented-out line, e.g. `5`.
     pub example: &'static str,
+    /// Whether the key has a default (its `example`), which an absent key
+    /// means and `get_path` reports; `false`: absent means unset.
+    pub defaulted: bool,
 }
 
 impl OptionalKey {
@@ -519,13 +542,62 @@ impl OptionalKey {
 }
 
 /// The keys that may be absent from a configuration, with what their absence means.
-pub const OPTIONAL_KEYS: [OptionalKey; 1] = [OptionalKey {
-    table: "world",
-    key: "target",
-    comment: "index k = i·cols + j (row i, column j) of a fixed target feature, 0 <= k < rows·cols; \
-              absent (the baseline): drawn uniformly per mission [docs/MODEL.md; extension: a fixed target for diagnosis]",
-    example: "5",
-}];
+/// The keys with a default (`defaulted`) are written by [`Config::keys`] only
+/// when they differ from it, so that adding one changes no fingerprint.
+pub const OPTIONAL_KEYS: [OptionalKey; 6] = [
+    OptionalKey {
+        table: "world",
+        key: "target",
+        comment: "index k = i·cols + j (row i, column j) of a fixed target feature, 0 <= k < rows·cols; \
+                  absent (the baseline): drawn uniformly per mission [docs/MODEL.md; extension: a fixed target for diagnosis]",
+        example: "5",
+        defaulted: false,
+    },
+    OptionalKey {
+        table: "estimator",
+        key: "new_feature",
+        comment: "\"always\" | \"if_incompatible\": the star branch of a measurement adds a feature always, or only where no \
+                  feature is individually compatible (otherwise it discards the measurement) [choice] docs/MODEL.md: thesis \
+                  §4.1.2 'a new feature in the map'; the base simulator's slam.m adds one only where none is compatible",
+        example: "\"always\"",
+        defaulted: true,
+    },
+    OptionalKey {
+        table: "negative_info",
+        key: "factors",
+        comment: "\"per_measurement\" | \"per_sweep\": one miss factor ln(1 − v̂·P_f) per unmatched feature over the union \
+                  of the k sweeps, or one per sweep (λ stays one per measurement; k = 1: the same) [choice] docs/MODEL.md: \
+                  thesis §3.3.1 and Fig. 3-1 'a series of sensor sweeps (one measurement)'; §3.3.3 counts scans",
+        example: "\"per_measurement\"",
+        defaulted: true,
+    },
+    OptionalKey {
+        table: "negative_info",
+        key: "created_features",
+        comment: "\"included\" | \"excluded\": features created during the mission contribute miss terms (from the step \
+                  after their creation), or never [choice] docs/MODEL.md: thesis §3.1 'predicts to observe a feature'; \
+                  Fig. 3-1 counts only a-priori features",
+        example: "\"included\"",
+        defaulted: true,
+    },
+    OptionalKey {
+        table: "mission",
+        key: "greedy_trigger",
+        comment: "\"matched\" | \"belief\": greedy_if_see_target seeks once the ML hypothesis matches the target, or once \
+                  it holds greedy_belief of the belief after matching an a-priori feature [choice] docs/MODEL.md: thesis \
+                  §4.3.3 'if the robot ever thinks it sees the target'; §4.1.1 '90% sure'",
+        example: "\"matched\"",
+        defaulted: true,
+    },
+    OptionalKey {
+        table: "mission",
+        key: "greedy_belief",
+        comment: "with greedy_trigger = \"belief\": the ML hypothesis' share of the belief (softmax of the ranking \
+                  scores) that starts the seek, in (0, 1] [thesis §4.1.1: '90% sure'; docs/MODEL.md]",
+        example: "0.9",
+        defaulted: true,
+    },
+];
 
 /// The optional key at `path` (`table.key`), if it is one.
 pub(crate) fn optional_key(path: &[String]) -> Option<&'static OptionalKey> {
@@ -646,7 +718,13 @@ impl Config {
         let (keys, index) = split_path(path)?;
         let root = self.to_table();
         let value = match lookup(&root, &keys, path) {
-            Err(_) if optional_key(&keys).is_some() => {
+            Err(_) if let Some(o) = optional_key(&keys) => {
+                if o.defaulted
+                    && let Ok(t) = format!("v = {}", o.example).parse::<Table>()
+                    && let Some(v) = t.get("v")
+                {
+                    return Ok(v.clone());
+                }
                 return Err(ConfigError::Unset { path: path.to_string() });
             }
             other => other?,

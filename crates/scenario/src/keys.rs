@@ -71,6 +71,7 @@ impl Config {
                 max_assignments: 4096,
                 particles: 200,
                 particle_resample_below: 0.5,
+                new_feature: NewFeature::Always,
             },
             negative_info: NegativeInfoConfig {
                 method: NiMethod::MonteCarlo,
@@ -85,6 +86,8 @@ impl Config {
                 grid_prior_scans: 10.0,
                 min_miss_probability: 1e-9,
                 evaluate_on: NiState::Posterior,
+                factors: NiFactors::PerMeasurement,
+                created_features: CreatedFeatures::Included,
             },
             mission: MissionConfig {
                 plan: Plan::Standard,
@@ -98,6 +101,8 @@ impl Config {
                 approach_distance: 10.0,
                 arrive_radius: 0.25,
                 success_radius: 1.5,
+                greedy_trigger: GreedyTrigger::Matched,
+                greedy_belief: DEFAULT_GREEDY_BELIEF,
             },
         }
     }
@@ -262,7 +267,7 @@ impl Config {
                 "estimator",
                 "max_assignments",
                 int(e.max_assignments),
-                "most joint assignments enumerated per hypothesis and scan, a safety cap counted when hit [choice] docs/MODEL.md: the thesis enumerates all",
+                "most joint assignments enumerated per hypothesis and scan, a safety cap counted when hit; 0: no cap (memory and time then grow with the product of the candidate counts) [choice] docs/MODEL.md: the thesis enumerates all",
             ),
             k(
                 "estimator",
@@ -415,11 +420,20 @@ impl Config {
                 "m, d_s: success when the true robot ends this close to the true target [Table 4.1]",
             ),
         ];
-        // Optional keys, when present, follow the last key of their table.
-        if let Some(t) = w.target {
-            let o = &OPTIONAL_KEYS[0];
+        // Optional keys, when present (the defaulted ones: when not at their
+        // default), follow the last key of their table, in OPTIONAL_KEYS' order.
+        let present = [
+            w.target.map(int),
+            (!e.new_feature.is_default()).then(|| string(e.new_feature.as_str())),
+            (!n.factors.is_default()).then(|| string(n.factors.as_str())),
+            (!n.created_features.is_default()).then(|| string(n.created_features.as_str())),
+            (!m.greedy_trigger.is_default()).then(|| string(m.greedy_trigger.as_str())),
+            (m.greedy_belief.to_bits() != DEFAULT_GREEDY_BELIEF.to_bits()).then(|| float(m.greedy_belief)),
+        ];
+        for (o, value) in OPTIONAL_KEYS.iter().zip(present) {
+            let Some(value) = value else { continue };
             let at = keys.iter().rposition(|key| key.table == o.table).map_or(keys.len(), |i| i + 1);
-            keys.insert(at, k(o.table, o.key, int(t), o.comment));
+            keys.insert(at, k(o.table, o.key, value, o.comment));
         }
         keys
     }

@@ -63,6 +63,7 @@ mod compass;
 mod config;
 mod error;
 mod keys;
+mod readings;
 pub mod rng;
 mod text;
 mod toml_tree;
@@ -71,9 +72,9 @@ mod world;
 
 pub use compass::{Compass8, PlanRotation};
 pub use config::{
-    Approach, BASELINE_TOML, Config, ConfigKey, Distance, EstimatorConfig, Ingress, MatchReward, MissionConfig,
-    NegativeInfoConfig, NiMethod, NiState, OPTIONAL_KEYS, OdometryModel, OptionalKey, Plan, RobotConfig, SensorConfig,
-    TABLES, WorldConfig, fnv1a64,
+    Approach, BASELINE_TOML, Config, ConfigKey, CreatedFeatures, DEFAULT_GREEDY_BELIEF, Distance, EstimatorConfig,
+    GreedyTrigger, Ingress, MatchReward, MissionConfig, NegativeInfoConfig, NewFeature, NiFactors, NiMethod, NiState,
+    OPTIONAL_KEYS, OdometryModel, OptionalKey, Plan, RobotConfig, SensorConfig, TABLES, WorldConfig, fnv1a64,
 };
 pub use error::{ConfigError, Location};
 pub use rng::{MissionSeed, Purpose, poisson, standard_normal, uniform_index, uniform01};

@@ -2,7 +2,7 @@
 //! as `<toml path> = <value>: <rule>` ([`ConfigError::Invalid`]); the first
 //! broken rule, in canonical key order, is reported.
 
-use crate::config::{Config, NiMethod, Num, invalid};
+use crate::config::{Config, CreatedFeatures, NiFactors, NiMethod, Num, invalid};
 use crate::error::ConfigError;
 use crate::world::{MAX_WAYPOINTS, field_bounds, survey_length};
 use std::f64::consts::PI;
@@ -168,7 +168,8 @@ impl Config {
 
         let e = &self.estimator;
         int_within("estimator.max_hypotheses", u(e.max_hypotheses), 1, 10_000)?;
-        int_within("estimator.max_assignments", u(e.max_assignments), 1, 1_000_000)?;
+        // 0: no cap (docs/MODEL.md: memory and time then grow with the product of the candidate counts).
+        int_within("estimator.max_assignments", u(e.max_assignments), 0, 1_000_000)?;
         int_within("estimator.particles", u(e.particles), 1, 1_000_000)?;
         within("estimator.particle_resample_below", e.particle_resample_below, 0.0, 1.0, false, false)?;
         let dim = 3.0 + 2.0 * (w.rows * w.cols) as f64;
@@ -202,6 +203,20 @@ impl Config {
         int_at_least("negative_info.grid_confirm_detections", u64::from(n.grid_confirm_detections), 1)?;
         non_negative_length("negative_info.grid_prior_scans", n.grid_prior_scans)?;
         within("negative_info.min_miss_probability", n.min_miss_probability, 0.0, 1.0, true, true)?;
+        if n.method == NiMethod::Grid && n.factors == NiFactors::PerSweep {
+            return Err(invalid(
+                "negative_info.factors",
+                format!("\"{}\"", n.factors.as_str()),
+                "\"per_sweep\" needs a per-scan method (exact or monte_carlo): the grid counts each cell once per measurement",
+            ));
+        }
+        if n.method == NiMethod::Grid && n.created_features == CreatedFeatures::Excluded {
+            return Err(invalid(
+                "negative_info.created_features",
+                format!("\"{}\"", n.created_features.as_str()),
+                "\"excluded\" needs a per-scan method (exact or monte_carlo)",
+            ));
+        }
 
         let m = &self.mission;
         positive_length("mission.waypoint_spacing", m.waypoint_spacing)?;
@@ -212,6 +227,7 @@ impl Config {
         positive_length("mission.approach_distance", m.approach_distance)?;
         positive_length("mission.arrive_radius", m.arrive_radius)?;
         positive_length("mission.success_radius", m.success_radius)?;
+        within("mission.greedy_belief", m.greedy_belief, 0.0, 1.0, true, false)?;
 
         // Derived quantities.
         let length = survey_length(self);

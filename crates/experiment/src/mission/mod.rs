@@ -54,7 +54,7 @@ use naps_geometry::sensor::observe;
 use naps_geometry::{Footprint, Mat3, Pose2, RangeBearing, Vec2, wrap_angle};
 use naps_hypotheses::{Association, Diagnostics, HypothesisTree, Scan, ScoreTerms, StepReport};
 use naps_scenario::rng::{MissionSeed, Purpose, poisson, standard_normal, uniform01};
-use naps_scenario::{Plan, World, sample_world};
+use naps_scenario::{GreedyTrigger, Plan, World, sample_world};
 use navigator::Judgement;
 use serde::Serialize;
 
@@ -476,11 +476,16 @@ impl<'a> Flight<'a> {
         // 5. Phase.
         if !self.seeking {
             let target = self.world.target;
-            let sees_target = self.nav.associations_at(step).is_some_and(|a| a.contains(&Association::Matched(target)));
+            let greedy = matches!(cfg.mission.plan, Plan::GreedyIfSeeTarget);
+            let trigger = greedy
+                && match cfg.mission.greedy_trigger {
+                    GreedyTrigger::Matched => {
+                        self.nav.associations_at(step).is_some_and(|a| a.contains(&Association::Matched(target)))
+                    }
+                    GreedyTrigger::Belief => self.nav.sure(cfg.mission.greedy_belief),
+                };
             self.survey_index += 1;
-            if self.survey_index >= self.world.survey.len()
-                || (matches!(cfg.mission.plan, Plan::GreedyIfSeeTarget) && sees_target)
-            {
+            if self.survey_index >= self.world.survey.len() || trigger {
                 self.seeking = true;
             }
         }

@@ -307,6 +307,18 @@ impl Navigator {
         }
     }
 
+    /// `mission.greedy_trigger = "belief"`: whether the ML hypothesis has
+    /// earned a match reward (`N_f > 0`) and holds at least `belief` of the
+    /// belief over the live hypotheses (the softmax of the ranking scores);
+    /// a single filter or a particle filter holds all of its own belief.
+    pub(super) fn sure(&self, belief: f64) -> bool {
+        let held = match self {
+            Navigator::Tree(t) => t.ml_belief(),
+            Navigator::Single(_) | Navigator::Particle(_) => 1.0,
+        };
+        self.ml_terms().matches > 0 && held >= belief
+    }
+
     /// The ML hypothesis' summed score terms (a single filter: its joint
     /// distances on the configured scale and its matches; a particle filter:
     /// the best particle's a-priori matches; no NI term).

@@ -15,7 +15,9 @@
 //! | features of the parent, those the child matched skipped | features of the hypothesis except the ones it created this step and the ones it matched this step (`associations_at`) |
 //! | marginal of robot and feature from the child's posterior view of the joint innovation | the same marginal read from the updated state (`robot_feature_marginal`; equal to ~10⁻¹⁵ relative, exactly for a child without matches) |
 //! | `P_f` by the method's `swept_probability` over the scan's footprint | the same call |
-//! | `v̂_f` of the parent, *before* this step's visibility update | the hypothesis' `v̂_f` with that update undone: the tree lowers `v̂ ← (1 − a)·v̂` for every unmatched feature whose relative mean is in the footprint, *after* it summed the term (`materialise`), so the explanation divides by `1 − a` for those features |
+//! | `v̂_f` of the parent, *before* this step's visibility update | the hypothesis' `v̂_f` with that update undone by the visibility model's own `before_update`: the tree updates `v̂` (IIR: `v̂ ← (1 − a)·v̂`) for every unmatched feature whose relative mean is in the footprint, *after* it summed the term (`materialise`); the IIR filter is undone by dividing by `1 − a`, the two-state model cannot be undone ([`ExplainError::TwoStateForgets`]) |
+//! | per sweep (`factors = "per_sweep"`): `Σ_i ln(1 − v̂·P_f(sweep i))` | the same sum (`ni::miss_terms`); `p_f` is still the union's mass |
+//! | features left out of `C_neg` (`NiFeatures::APriori`) | left out |
 //! | `ln_miss(v̂, P_f, floor)` when `P_f > 0` | the same call; features with `P_f = 0` are left out |
 //!
 //! The prefilter that lets the tree skip far features is not needed: a
@@ -32,9 +34,12 @@
 //!   visibility is tracked;
 //! * `iir_gain = 1`: the filter then keeps nothing of the visibility the term
 //!   used;
+//! * the two-state visibility model with a feature in view: its `v̂` is the
+//!   last frame's state, so the one the term used is gone;
 //! * a tree that has not stepped yet (there is no latest step).
 
 use super::HypothesisTree;
+use super::ni::{counts_in_ni, miss_terms};
 use crate::TreeError;
 use crate::config::{NiMethod, NiState, Scorer};
 use crate::hypothesis::{Association, FeatureOrigin};
@@ -99,6 +104,13 @@ pub enum ExplainError {
         /// The gain.
         gain: f64,
     },
+    /// The two-state visibility model sets `v̂` from the last frame alone: the
+    /// `v̂` the term used, before this step's update, is not recoverable for a
+    /// feature in view.
+    #[error(
+        "the two-state visibility model keeps nothing of the visibility the term used for a feature in view (v̂ is the last frame's state)"
+    )]
+    TwoStateForgets,
     /// The scan does not fit (its sweep indices), or a marginal failed.
     #[error(transparent)]
     Tree(#[from] TreeError),
@@ -137,10 +149,8 @@ impl HypothesisTree {
         if self.step == 0 {
             return Err(ExplainError::NoStep);
         }
-        // What the filter kept of v̂ for an unmatched feature in view: v̂ ← (1 − a)·v̂.
-        let gain = if ni.iir_gain.is_nan() { 0.0 } else { ni.iir_gain.clamp(0.0, 1.0) };
-        let kept = 1.0 - gain;
-        if kept == 0.0 {
+        // The IIR filter at gain 1 keeps nothing of v̂ for an unmatched feature in view.
+        if ni.two_state.is_none() && self.filter.before_update(0.0, false).is_none() {
             return Err(ExplainError::VisibilityForgotten { gain: ni.iir_gain });
         }
         scan.check()?;
@@ -152,7 +162,7 @@ impl HypothesisTree {
         for (f, info) in h.features.iter().enumerate() {
             // A feature born this step was not in the parent's map.
             let born_now = matches!(info.origin, FeatureOrigin::Created { step: s, .. } if s == step);
-            if born_now || matched(f) {
+            if born_now || matched(f) || !counts_in_ni(ni.features, info) {
                 continue;
             }
             let (mean, cov) = h.state.robot_feature_marginal(f).map_err(TreeError::from)?;
@@ -162,8 +172,13 @@ impl HypothesisTree {
                 continue;
             }
             let in_view = footprint.contains_local(&rel.mean);
-            let visibility = if in_view { (info.visibility / kept).min(1.0) } else { info.visibility };
-            let term = ln_miss(visibility, p_f, ni.min_miss_probability);
+            let visibility = match in_view {
+                true => self.filter.before_update(info.visibility, false).ok_or(ExplainError::TwoStateForgets)?,
+                false => info.visibility,
+            };
+            let mut term = 0.0;
+            let floor = ni.min_miss_probability;
+            miss_terms(method.as_ref(), ni.factors, &rel, &footprint, |p| ln_miss(visibility, p, floor), &mut term);
             out.push(FeatureEvidence { feature: f, origin: info.origin, p_f, visibility, term, in_view });
         }
         Ok(out)

@@ -5,8 +5,11 @@
 //! `C_neg = Σ_f ln(1 − v̂_f·P_f)` has every term in `[ln m, 0]`
 //! (`naps_negative_info::ln_miss` clamps `v̂` and `P_f` to `[0, 1]`, NaN to
 //! 0, and floors `1 − v̂·P_f` at `m`, the clamped `min_miss_probability`).
-//! So a child's rank lies between its rank with `C_neg = 0` (the upper
-//! bound) and with every feature's term at the floor (the lower bound).
+//! With `factors = PerSweep` a feature has one such term per sweep of the
+//! footprint, `k` in all, so the floor is `k·ln m` per feature; features left
+//! out of `C_neg` (`NiFeatures::APriori`) only raise the sum. So a child's
+//! rank lies between its rank with `C_neg = 0` (the upper bound) and with
+//! every term at the floor (the lower bound).
 //! Once the cap's worth of survivors is known, a child whose upper bound is
 //! below the last survivor's rank is pruned whatever its NI term: it is a
 //! cap prune when its lower bound reaches the minimum score, a minimum-score
@@ -23,7 +26,7 @@
 use super::bounds::ParentBounds;
 use super::ni::NiChild;
 use super::{ChildPlan, HypothesisTree};
-use crate::config::{NiMethod, Scorer};
+use crate::config::{NiFactors, NiMethod, Scorer};
 use crate::hypothesis::Hypothesis;
 use naps_geometry::Footprint;
 
@@ -31,7 +34,7 @@ impl HypothesisTree {
     /// A lower bound of `C_neg` for every child of `parent` (every feature's
     /// term at the floor `ln m`, with a margin for the rounding of the
     /// terms and of their sum), or `None` when its NI term is not deferred.
-    pub(super) fn ni_floor(&self, parent: &Hypothesis) -> Option<f64> {
+    pub(super) fn ni_floor(&self, parent: &Hypothesis, footprint: &Footprint) -> Option<f64> {
         let cfg = &self.config;
         let per_scan = matches!(cfg.negative_info.method, NiMethod::PerScan(_));
         let grows_with_c_neg = matches!(cfg.scorer, Scorer::Naps | Scorer::Ums);
@@ -41,7 +44,12 @@ impl HypothesisTree {
         // As `ln_miss` clamps it.
         let m = cfg.negative_info.min_miss_probability;
         let m = if m.is_nan() { f64::MIN_POSITIVE } else { m.clamp(f64::MIN_POSITIVE, 1.0) };
-        Some(parent.features.len() as f64 * m.ln() * (1.0 + 1e-6) - 1e-6)
+        // Per sweep, each feature has one term per sweep.
+        let per_feature = match cfg.negative_info.factors {
+            NiFactors::PerMeasurement => 1,
+            NiFactors::PerSweep => footprint.apexes().len(),
+        };
+        Some((parent.features.len() * per_feature) as f64 * m.ln() * (1.0 + 1e-6) - 1e-6)
     }
 
     /// Computes a pending child's NI term and rank, as `plan_child` would

@@ -12,13 +12,13 @@
 
 use super::HypothesisTree;
 use super::bounds::{ChildFrame, ParentBounds};
-use crate::config::{NiMethod, NiState};
-use crate::hypothesis::{FeatureInfo, Hypothesis};
+use crate::config::{NiFactors, NiFeatures, NiMethod, NiState};
+use crate::hypothesis::{FeatureInfo, FeatureOrigin, Hypothesis};
 use naps_ekf::PosteriorView;
 use naps_geometry::sensor::relative_gaussian;
 use naps_geometry::{Footprint, Gaussian2, Mat2, Pose2, Vec2};
 use naps_negative_info::grid::{ScanGrid, grid_feature_term, grid_visibility};
-use naps_negative_info::ln_miss;
+use naps_negative_info::{FootprintProbability, ln_miss};
 
 /// What the NI term of one child needs.
 pub(super) struct NiChild<'a, 'v> {
@@ -30,6 +30,49 @@ pub(super) struct NiChild<'a, 'v> {
     pub(super) frame: ChildFrame,
     /// The area sensed during this measurement (robot frame).
     pub(super) footprint: &'a Footprint,
+}
+
+/// Adds to `acc` the miss terms of one unmatched feature, `rel` its Gaussian in the
+/// robot's end-of-step frame, `term(P)` the term of a mass `P` (`P = 0`
+/// contributes nothing):
+///
+/// * [`NiFactors::PerMeasurement`]: `term(P_f)`, `P_f` the mass of the union
+///   of the sweeps' sectors (`swept_probability`);
+/// * [`NiFactors::PerSweep`]: `Σ_i term(P_f(sweep i))`, `P_f(sweep i)` the
+///   mass of sweep `i`'s sector, i.e. the method's `probability` of the
+///   Gaussian seen from that sweep's apex (the sweeps share the robot's
+///   heading). With one sweep this is the same call as per measurement.
+///
+/// The prefilter stays exact: a `k`-ellipse that misses the union misses
+/// every sweep's sector, so each sweep's mass is 0 by the method's
+/// `negligible_beyond` promise.
+pub(crate) fn miss_terms<P: FootprintProbability + ?Sized>(
+    method: &P,
+    factors: NiFactors,
+    rel: &Gaussian2,
+    footprint: &Footprint,
+    term: impl Fn(f64) -> f64,
+    acc: &mut f64,
+) {
+    let mut at = |p: f64| {
+        if p > 0.0 {
+            *acc += term(p);
+        }
+    };
+    match (factors, footprint.apexes()) {
+        (NiFactors::PerSweep, apexes) if apexes.len() > 1 => {
+            for a in apexes {
+                at(method.probability(&Gaussian2::new_unchecked(rel.mean - a, rel.cov), footprint.sector()));
+            }
+        }
+        _ => at(method.swept_probability(rel, footprint)),
+    }
+}
+
+/// Whether a feature contributes miss terms under `features`.
+#[inline]
+pub(crate) fn counts_in_ni(features: NiFeatures, info: &FeatureInfo) -> bool {
+    features == NiFeatures::All || matches!(info.origin, FeatureOrigin::Prior(_))
 }
 
 /// The grid method's NI term of one feature: `ln P(not confirmed)` after
@@ -96,7 +139,7 @@ impl HypothesisTree {
             }
             NiMethod::PerScan(method) => {
                 for (f, info) in parent.features.iter().enumerate() {
-                    if matched(f) {
+                    if matched(f) || !counts_in_ni(ni.features, info) {
                         continue;
                     }
                     if let Some(b) = bounds {
@@ -113,13 +156,11 @@ impl HypothesisTree {
                     }
                     let (mean, cov) = self.marginal(ctx, f)?;
                     let rel = relative_gaussian(&mean, &cov);
-                    let p = method.swept_probability(&rel, footprint);
                     if footprint.contains_local(&rel.mean) {
                         unseen_in_view.push(f);
                     }
-                    if p > 0.0 {
-                        c_neg += ln_miss(info.visibility, p, ni.min_miss_probability);
-                    }
+                    let term = |p| ln_miss(info.visibility, p, ni.min_miss_probability);
+                    miss_terms(method.as_ref(), ni.factors, &rel, footprint, term, &mut c_neg);
                 }
             }
         }

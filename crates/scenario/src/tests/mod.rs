@@ -506,5 +506,40 @@ fn fingerprint_is_stable_and_sensitive() {
 
 const GOLDEN_FINGERPRINT: &str = "57f100c9d0ab0b4d";
 
+/// The optional keys of the thesis' open readings: absent at their default
+/// (the fingerprint stays the golden one), written, read back and
+/// fingerprinted when set, and validated.
+#[test]
+fn the_reading_keys_are_absent_at_their_default_and_checked_when_set() {
+    let s = |x: &str| Value::String(x.to_string());
+    let set = [
+        ("estimator.new_feature", s("if_incompatible"), s("always")),
+        ("negative_info.factors", s("per_sweep"), s("per_measurement")),
+        ("negative_info.created_features", s("excluded"), s("included")),
+        ("mission.greedy_trigger", s("belief"), s("matched")),
+        ("mission.greedy_belief", f(0.5), f(0.9)),
+    ];
+    for (path, value, default) in set {
+        assert_eq!(base().get_path(path).unwrap(), default, "{path}");
+        let c = base().with_override(path, value.clone()).unwrap();
+        assert_ne!(c.fingerprint(), GOLDEN_FINGERPRINT, "{path}");
+        assert_eq!(c.get_path(path).unwrap(), value, "{path}");
+        assert_eq!(Config::from_toml_str(&c.to_toml_string(), "canonical").unwrap(), c, "{path}");
+        let back = c.with_override(path, default).unwrap();
+        assert_eq!((back.fingerprint(), back == base()), (GOLDEN_FINGERPRINT.to_string(), true), "{path}");
+    }
+    let e = base().with_override("mission.greedy_belief", f(0.0)).unwrap_err();
+    assert_eq!(e.to_string(), "mission.greedy_belief = 0: must be within (0, 1]");
+    let e = base().with_override("negative_info.factors", s("per_scan")).unwrap_err();
+    assert!(e.to_string().contains("negative_info.factors"), "{e}");
+    let grid = base().with_override("negative_info.method", s("grid")).unwrap();
+    let e = grid.with_override("negative_info.factors", s("per_sweep")).unwrap_err();
+    assert!(e.to_string().starts_with("negative_info.factors = \"per_sweep\": "), "{e}");
+    // 0 lifts the assignment cap.
+    let c = base().with_override("estimator.max_assignments", Value::Integer(0)).unwrap();
+    assert_eq!(c.estimator.max_assignments, 0);
+    assert!(base().with_override("estimator.max_assignments", Value::Integer(1_000_001)).is_err());
+}
+
 mod ingress;
 mod world;
