@@ -36,6 +36,7 @@ pub mod ablation;
 pub mod atomic;
 pub mod estimator;
 pub mod mission;
+pub mod planner;
 pub mod realdata;
 pub mod render;
 pub mod replay;

@@ -33,6 +33,8 @@ pub struct Config {
     pub negative_info: NegativeInfoConfig,
     /// The plan and the end of a mission (docs/MODEL.md).
     pub mission: MissionConfig,
+    /// The active planner of `mission.plan = "active"` (docs/MODEL.md, "active planning").
+    pub planner: PlannerConfig,
 }
 
 /// The feature field (docs/MODEL.md).
@@ -197,6 +199,54 @@ pub struct MissionConfig {
     pub success_radius: f64,
 }
 
+/// The active planner (`mission.plan = "active"`, docs/MODEL.md "active planning"): every few
+/// steps it chooses one of a few candidate legs by the expected score gaps the tree's own
+/// scorer would add between its live hypotheses, and seeks once the target's decision region
+/// holds `stop_threshold` of the belief. Its keys have no effect on other plans (and are then
+/// left out of [`Config::fingerprint`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerConfig {
+    /// The evidence the objective predicts: detections and misses, or detections only.
+    pub objective: PlannerObjective,
+    /// Heading offsets of the candidate legs from the ML heading, degrees.
+    pub headings_deg: Vec<f64>,
+    /// Steps each candidate leg is predicted over.
+    pub leg_steps: usize,
+    /// Steps flown on the chosen leg before the next decision (`<= leg_steps`).
+    pub replan_every: usize,
+    /// Advance per exploring step, metres.
+    pub step_length: f64,
+    /// `τ`: seek once the ML target's decision region holds this much belief.
+    pub stop_threshold: f64,
+    /// Exploring steps before the robot seeks whatever the belief.
+    pub max_explore_steps: usize,
+    /// `M`: at most this many hypotheses (best first) enter the objective.
+    pub max_hypotheses: usize,
+    /// ... and no more than cover this much of the belief.
+    pub mass_cover: f64,
+}
+
+/// What the active planner's objective predicts (docs/MODEL.md, "active planning").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlannerObjective {
+    /// Predicted detections and predicted misses (`ln(1 − v̂·P_f)`), as the NAPS scorer counts them.
+    Naps,
+    /// Predicted detections only: the miss terms removed (the ablation of NI in planning).
+    Pos,
+}
+
+impl PlannerObjective {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            PlannerObjective::Naps => "naps",
+            PlannerObjective::Pos => "pos",
+        }
+    }
+}
+
 /// The method that computes `P_f` (docs/MODEL.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -289,6 +339,8 @@ pub enum Plan {
     GreedyIfSeeTarget,
     /// Seek from the first step.
     DirectGreedy,
+    /// Explore by the active planner (`[planner]`), then seek.
+    Active,
 }
 
 /// Where a mission enters the field from (docs/MODEL.md, "the Table 4.2 scenario").
@@ -363,10 +415,11 @@ impl Plan {
             Plan::Standard => "standard",
             Plan::GreedyIfSeeTarget => "greedy_if_see_target",
             Plan::DirectGreedy => "direct_greedy",
+            Plan::Active => "active",
         }
     }
 
-    /// Every plan, in the order of Figure 4-5.
+    /// The plans of Figure 4-5, in its order (not [`Plan::Active`], which is beyond the thesis).
     pub const ALL: [Plan; 3] = [Plan::Standard, Plan::GreedyIfSeeTarget, Plan::DirectGreedy];
 }
 
@@ -487,13 +540,17 @@ impl ConfigKey {
 }
 
 /// The tables of a configuration, in canonical order, with their headings.
-pub const TABLES: [(&str, &str); 6] = [
+pub const TABLES: [(&str, &str); 7] = [
     ("world", "The feature field and its a-priori map (docs/MODEL.md, thesis §4.1.1)."),
     ("robot", "The vehicle (docs/MODEL.md)."),
     ("sensor", "The forward-looking sonar (docs/MODEL.md)."),
     ("estimator", "The multi-hypothesis EKF and its pruning (docs/MODEL.md, thesis §4.1.2)."),
     ("negative_info", "The negative-information term C_neg (docs/MODEL.md, thesis §3.2–3.3)."),
     ("mission", "The plan and the end of a mission (docs/MODEL.md, thesis §4.1.1)."),
+    (
+        "planner",
+        "The active planner of mission.plan = \"active\" (docs/MODEL.md, active planning; beyond the thesis, §5.2.2).",
+    ),
 ];
 
 /// A key that may be absent (TOML has no null): its table, name, comment,
@@ -627,10 +684,15 @@ impl Config {
     /// A stable 64-bit FNV-1a hash of the canonical values (`table.key = value`
     /// lines, without comments), as 16 lower-case hex digits. Equal
     /// configurations have equal fingerprints on every platform and run.
+    ///
+    /// The `[planner]` keys count only when `mission.plan = "active"`: on any other plan they
+    /// change nothing flown, so a configuration keeps the fingerprint it had before they existed.
     pub fn fingerprint(&self) -> String {
+        let active = self.mission.plan == Plan::Active;
         let lines: String = self
             .keys()
             .iter()
+            .filter(|key| active || key.table != "planner")
             .map(|key| format!("{}.{} = {}\n", key.table, key.key, format_value(&key.value)))
             .collect();
         fnv1a64(lines.as_bytes())

@@ -99,6 +99,17 @@ impl Config {
                 arrive_radius: 0.25,
                 success_radius: 1.5,
             },
+            planner: PlannerConfig {
+                objective: PlannerObjective::Naps,
+                headings_deg: vec![-90.0, -60.0, -30.0, 0.0, 30.0, 60.0, 90.0],
+                leg_steps: 2,
+                replan_every: 2,
+                step_length: 3.0,
+                stop_threshold: 0.9,
+                max_explore_steps: 44,
+                max_hypotheses: 10,
+                mass_cover: 0.99,
+            },
         }
     }
 
@@ -110,6 +121,7 @@ impl Config {
         let e = &self.estimator;
         let n = &self.negative_info;
         let m = &self.mission;
+        let p = &self.planner;
         let k = |table, key, value, comment| ConfigKey { table, key, value, comment };
         let mut keys = vec![
             k(
@@ -352,7 +364,7 @@ impl Config {
                 "mission",
                 "plan",
                 string(m.plan.as_str()),
-                "\"standard\" | \"greedy_if_see_target\" | \"direct_greedy\" [thesis §4.1.1, §4.3.3; Fig. 4-5]",
+                "\"standard\" | \"greedy_if_see_target\" | \"direct_greedy\" | \"active\" [thesis §4.1.1, §4.3.3; Fig. 4-5; active: [planner], beyond the thesis (§5.2.2), docs/MODEL.md]",
             ),
             k(
                 "mission",
@@ -413,6 +425,60 @@ impl Config {
                 "success_radius",
                 float(m.success_radius),
                 "m, d_s: success when the true robot ends this close to the true target [Table 4.1]",
+            ),
+            k(
+                "planner",
+                "objective",
+                string(p.objective.as_str()),
+                "\"naps\" | \"pos\": the objective predicts detections and misses ln(1 − v̂·P_f), or detections only [choice] docs/MODEL.md: pos isolates NI in planning from NI in scoring",
+            ),
+            k(
+                "planner",
+                "headings_deg",
+                floats(&p.headings_deg),
+                "deg, heading offsets from the ML heading of the candidate legs, besides 'toward the ML target' and 'resume the survey' [choice] docs/MODEL.md: 30° apart up to the 90° turn",
+            ),
+            k(
+                "planner",
+                "leg_steps",
+                int(p.leg_steps),
+                "steps each candidate leg is predicted over, 1..=8 [choice] docs/MODEL.md: two scans, a short receding horizon",
+            ),
+            k(
+                "planner",
+                "replan_every",
+                int(p.replan_every),
+                "steps flown on the chosen leg before the next decision, 1..=leg_steps [choice] docs/MODEL.md",
+            ),
+            k(
+                "planner",
+                "step_length",
+                float(p.step_length),
+                "m, advance per exploring step, <= robot.max_step [choice] docs/MODEL.md: the survey's waypoint spacing, so equal steps fly equal paths",
+            ),
+            k(
+                "planner",
+                "stop_threshold",
+                float(p.stop_threshold),
+                "τ, seek once the ML target's decision region (hypotheses within d_s of it, robot-relative) holds this belief, (0, 1] [thesis §4.1.1: '90 % sure'; docs/MODEL.md]",
+            ),
+            k(
+                "planner",
+                "max_explore_steps",
+                int(p.max_explore_steps),
+                "exploring steps before the robot seeks whatever the belief [choice] docs/MODEL.md: the standard survey's 44 waypoints",
+            ),
+            k(
+                "planner",
+                "max_hypotheses",
+                int(p.max_hypotheses),
+                "M, at most this many live hypotheses (best first) enter the objective, 1..=1000 [choice] docs/MODEL.md: cost grows as M²",
+            ),
+            k(
+                "planner",
+                "mass_cover",
+                float(p.mass_cover),
+                "... and only as many as cover this share of the belief, (0, 1] [choice] docs/MODEL.md",
             ),
         ];
         // Optional keys, when present, follow the last key of their table.

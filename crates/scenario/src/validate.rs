@@ -213,6 +213,26 @@ impl Config {
         positive_length("mission.arrive_radius", m.arrive_radius)?;
         positive_length("mission.success_radius", m.success_radius)?;
 
+        let p = &self.planner;
+        int_within("planner.headings_deg", u(p.headings_deg.len()), 1, 16).map_err(|_| {
+            invalid("planner.headings_deg", format!("{} entries", p.headings_deg.len()), "must have 1 to 16 entries")
+        })?;
+        each("planner.headings_deg", &p.headings_deg, |path, v| closed(path, v, -180.0, 180.0))?;
+        int_within("planner.leg_steps", u(p.leg_steps), 1, 8)?;
+        int_within("planner.replan_every", u(p.replan_every), 1, u(p.leg_steps))?;
+        positive_length("planner.step_length", p.step_length)?;
+        if p.step_length > self.robot.max_step {
+            return Err(invalid(
+                "planner.step_length",
+                Num(p.step_length),
+                format!("must be <= robot.max_step ({})", Num(self.robot.max_step)),
+            ));
+        }
+        within("planner.stop_threshold", p.stop_threshold, 0.0, 1.0, true, false)?;
+        int_at_most("planner.max_explore_steps", u(p.max_explore_steps), 100_000)?;
+        int_within("planner.max_hypotheses", u(p.max_hypotheses), 1, 1000)?;
+        within("planner.mass_cover", p.mass_cover, 0.0, 1.0, true, false)?;
+
         // Derived quantities.
         let length = survey_length(self);
         if !(length > 0.0 && length.is_finite()) {

@@ -138,6 +138,9 @@ pub struct TraceStep {
     pub ml_associations: Vec<Association>,
     /// Rank of the hypothesis with the true association history, if alive.
     pub true_rank: Option<usize>,
+    /// `mission.plan = "active"`: the planner's decision made before this step, if it made one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decision: Option<crate::planner::Decision>,
 }
 
 /// One detection of a trace.
@@ -272,7 +275,7 @@ fn simulate_scan(
 }
 
 /// The control that steers from the ML pose toward `goal`.
-fn steer(ml: &Pose2, goal: &Vec2, max_turn: f64, max_step: f64) -> Pose2 {
+pub(crate) fn steer(ml: &Pose2, goal: &Vec2, max_turn: f64, max_step: f64) -> Pose2 {
     let d = goal - ml.position();
     let dist = d.norm();
     if dist == 0.0 {
@@ -301,6 +304,8 @@ pub struct FlightStep {
     pub seeking: bool,
     /// What the tree did (`None` for a single-hypothesis baseline).
     pub report: Option<StepReport>,
+    /// `mission.plan = "active"`: the planner's decision made before this step, if it made one.
+    pub decision: Option<crate::planner::Decision>,
 }
 
 /// One mission in flight, advanced a step at a time by [`Flight::step`]:
@@ -326,6 +331,8 @@ pub struct Flight<'a> {
     survey_steps_seeing: u32,
     ending: Option<Ending>,
     step: u32,
+    /// `mission.plan = "active"`: the planner while exploring (`crate::planner`).
+    explorer: Option<crate::planner::Explorer>,
 }
 
 impl<'a> Flight<'a> {
@@ -342,6 +349,16 @@ impl<'a> Flight<'a> {
     ) -> Result<Self, crate::ExperimentError> {
         let scorer = estimator.into();
         let nav = Navigator::new(prep, scorer, world, seed)?;
+        let explorer = match (prep.config.mission.plan, nav.tree()) {
+            (Plan::Active, Some(_)) => Some(crate::planner::Explorer::new(crate::planner::Planner::new(prep)?)),
+            (Plan::Active, None) => {
+                return Err(crate::ExperimentError::Unsupported {
+                    what: "mission.plan = \"active\" with a single-hypothesis estimator",
+                    why: "the planner plans on the tree's hypotheses: use the scorers pos, naps or ums",
+                });
+            }
+            _ => None,
+        };
         Ok(Flight {
             prep,
             world,
@@ -367,6 +384,7 @@ impl<'a> Flight<'a> {
             survey_steps_seeing: 0,
             ending: None,
             step: 0,
+            explorer,
         })
     }
 
@@ -378,6 +396,11 @@ impl<'a> Flight<'a> {
     /// The true robot pose.
     pub fn true_pose(&self) -> Pose2 {
         self.truth_pose
+    }
+
+    /// The active planner's state (`mission.plan = "active"`), else `None`.
+    pub fn explorer(&self) -> Option<&crate::planner::Explorer> {
+        self.explorer.as_ref()
     }
 
     /// How the mission ended, once it has.
@@ -433,6 +456,14 @@ impl<'a> Flight<'a> {
             }
             self.seek_steps += 1;
             (t, cfg.mission.seek_max_step)
+        } else if let (Some(explorer), Some(tree)) = (self.explorer.as_mut(), self.nav.tree()) {
+            match explorer.next(tree, &ml_pose, self.world.target, &self.world.survey, self.step + 1) {
+                crate::planner::Next::Goal { goal, max_step } => (goal, max_step),
+                crate::planner::Next::Seek => {
+                    self.seeking = true;
+                    return self.step();
+                }
+            }
         } else {
             (self.world.survey[self.survey_index], cfg.robot.max_step)
         };
@@ -473,8 +504,8 @@ impl<'a> Flight<'a> {
             self.truth.push((step, sources.clone()));
         }
         self.max_h = self.max_h.max(self.nav.len());
-        // 5. Phase.
-        if !self.seeking {
+        // 5. Phase (the active plan's exploring ends in its planner).
+        if !self.seeking && self.explorer.is_none() {
             let target = self.world.target;
             let sees_target = self.nav.associations_at(step).is_some_and(|a| a.contains(&Association::Matched(target)));
             self.survey_index += 1;
@@ -493,6 +524,7 @@ impl<'a> Flight<'a> {
             sources,
             seeking,
             report,
+            decision: self.explorer.as_ref().and_then(|e| e.last_decision()).filter(|d| d.step == step).cloned(),
         }))
     }
 
@@ -571,6 +603,7 @@ impl<'a> Flight<'a> {
             hypotheses: self.nav.len(),
             ml_associations: self.nav.associations_at(s.step).map(<[Association]>::to_vec).unwrap_or_default(),
             true_rank: self.true_rank(),
+            decision: s.decision.clone(),
         }
     }
 }
