@@ -6,7 +6,8 @@
 #   scripts/browser/check-replay.sh                        # check every estimator
 #   scripts/browser/check-replay.sh --screenshot docs/replay.png   # and keep the picture
 #
-# For each estimator (pos, naps, ums, nn, jcbb, pf, pf_naps) it writes the
+# For each estimator (pos, naps, ums, nn, jcbb, pf, pf_naps), and for NAPS on the
+# active plan (the planner's candidate legs), it writes the
 # replay and the trace of mission 0 of seed 1 on the baseline, opens
 # file://…#selftest — the page steps its own slider through every step,
 # clicks every hypothesis, compares what it drew with its data and writes
@@ -58,6 +59,14 @@ for scorer in pos naps ums nn jcbb pf pf_naps; do
   fi
   python3 scripts/browser/check_replay.py dom "$tmp/$scorer.dom" "$tmp/$scorer.json" "$tmp/$scorer.log" || failed=1
 done
+# The active plan (mission.plan = "active"): the planner's candidate legs at every decision.
+printf '[mission]\nplan = "active"\n' >"$tmp/active.toml"
+"$bin" mission --seed 1 --mission 0 --scorer naps --config "$tmp/active.toml" --html "$tmp/active.html" --trace "$tmp/active.json" >/dev/null
+if browse "$tmp/active.log" --virtual-time-budget=30000 --dump-dom "file://$tmp/active.html#selftest" >"$tmp/active.dom"; then
+  python3 scripts/browser/check_replay.py dom "$tmp/active.dom" "$tmp/active.json" "$tmp/active.log" || failed=1
+else
+  echo "FAIL  active: chromium exited non-zero:"; tail -5 "$tmp/active.log"; failed=1
+fi
 
 shot="$tmp/replay.png"
 browse "$tmp/shot.log" --window-size=1400,900 --virtual-time-budget=5000 --screenshot="$shot" \

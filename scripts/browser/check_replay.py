@@ -6,7 +6,8 @@
       PASS; the number of hypotheses it drew at every step equals the trace's
       (the tree draws every live hypothesis; a single filter and a particle
       filter draw one estimate); the browser's console stayed empty (no
-      message, no uncaught exception).
+      message, no uncaught exception); with the active plan, it drew every
+      candidate leg of every planner decision in the trace (and none without).
 
   check_replay.py png SHOT.png [MIN_COLOURS]
       The screenshot is a PNG with at least MIN_COLOURS (default 32)
@@ -47,12 +48,20 @@ def check_dom(dom_path, trace_path, log_path):
         diff = next(i for i in range(max(len(drawn), len(want))) if drawn[i:i + 1] != want[i:i + 1])
         fail(f"{dom_path}: drawn hypotheses per step differ from the trace's from step index {diff}: "
              f"page {drawn[diff:diff + 5]}…, trace {want[diff:diff + 5]}…")
+    # The active planner's decisions (mission.plan = "active"): the page drew one leg per
+    # candidate at every step with a decision, and no leg elsewhere.
+    plans = [s["decision"] for s in trace["steps"] if s.get("decision")]
+    want_plan = (len(plans), sum(len(d["candidates"]) for d in plans))
+    got = re.search(r"plan_steps=(\d+) legs=(\d+)", verdict[0])
+    if not got or (int(got.group(1)), int(got.group(2))) != want_plan:
+        fail(f"{dom_path}: planner steps and legs drawn {got.groups() if got else None}, the trace has {want_plan}")
     # The page writes nothing to the console when it works, so any console
     # line (Chromium logs every level as INFO:CONSOLE) or uncaught exception fails.
     bad = [line for line in log.splitlines() if "CONSOLE" in line or "Uncaught" in line]
     if bad:
         fail(f"{log_path}: the browser's console was not empty:\n  " + "\n  ".join(bad[:5]))
-    print(f"ok    {scorer}: {verdict[0].strip()}; drawn per step = trace's ({len(want)} steps)")
+    plan = f", {want_plan[0]} planner decisions" if plans else ""
+    print(f"ok    {scorer}: {verdict[0].strip()}; drawn per step = trace's ({len(want)} steps{plan})")
 
 
 def png_pixels(path):

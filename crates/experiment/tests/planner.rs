@@ -129,24 +129,25 @@ fn only_the_naps_objective_flies_the_leg_that_separates_by_misses() {
 
 /// A belief no leg can inform (nothing near): every value is equal, the planner resumes the
 /// survey, so an active mission that learns nothing flies the standard survey. The stopping
-/// mass is the belief that the target lies within d_s = 1.5 m of the ML's estimate: with a 1 m
-/// target σ that is about 1 − exp(−1.5²/2) ≈ 0.68 of the ML's belief; with 0.1 m, all of it.
+/// mass is the belief that the target lies within d_s = 1.5 m of the ML's estimate, robot
+/// uncertainty included: with a 1 m target σ 30 m behind the robot (0.3 m more from its 0.01 rad
+/// heading σ) about 1 − exp(−1.5²/(2·1.1)) ≈ 0.64 of the ML's belief; with 0.1 m, nearly all.
 #[test]
 fn an_uninformative_belief_resumes_the_survey_and_a_sure_one_seeks() {
     let prep = prepared("");
     let planner = Planner::new(&prep).unwrap();
-    let b = belief(vec![hypothesis(0.6, vec![feature(100.0, 100.0)]), hypothesis(0.4, vec![feature(-100.0, 90.0)])]);
+    let b = belief(vec![hypothesis(0.6, vec![feature(-30.0, 0.0)]), hypothesis(0.4, vec![feature(-30.0, 30.0)])]);
     let survey = [Vec2::new(0.0, 3.0)];
     let d = planner.decide_on(&b, &PlannerInput { target: 0, survey: &survey, explore_steps: 0 }, 1);
     assert_eq!(d.leg(), Some(Leg::Survey), "{d:#?}");
     assert!(d.seek.is_none());
     // The disc integral is the tree's 128-point Monte Carlo P_f (twice, one per half-disc): its
     // error is of the order of √(0.68·0.32/128) ≈ 0.04, so 0.1 of the ML's belief is ≥ 2 SE.
-    assert!((d.region_mass - 0.6 * 0.675).abs() < 0.6 * 0.1, "{}", d.region_mass);
+    assert!((d.region_mass - 0.6 * 0.64).abs() < 0.6 * 0.1, "{}", d.region_mass);
     // τ = 0.9 reached: seek.
     let sure = belief(vec![
-        hypothesis(0.95, vec![feature_with(100.0, 100.0, 0.1)]),
-        hypothesis(0.05, vec![feature_with(-100.0, 90.0, 0.1)]),
+        hypothesis(0.95, vec![feature_with(-30.0, 0.0, 0.1)]),
+        hypothesis(0.05, vec![feature_with(-30.0, 30.0, 0.1)]),
     ]);
     let d = planner.decide_on(&sure, &PlannerInput { target: 0, survey: &survey, explore_steps: 0 }, 1);
     assert!(d.region_mass > 0.9 && d.region_mass <= 0.95 + 1e-9, "{}", d.region_mass);

@@ -142,3 +142,63 @@ fn mahalanobis2(d: &Vec2, s: &Mat2) -> f64 {
     let (a, b, c) = (s[(1, 1)] / det, -s[(0, 1)] / det, s[(0, 0)] / det);
     a * d[0] * d[0] + 2.0 * b * d[0] * d[1] + c * d[1] * d[1]
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use naps_hypotheses::DistanceScale;
+    use naps_negative_info::exact::Exact;
+    use std::sync::Arc;
+
+    fn model(distance: DistanceScale) -> ScoreModel {
+        ScoreModel {
+            method: Arc::new(Exact::new(1e-9).unwrap()),
+            match_weight: 12.0,
+            count_created: false,
+            distance,
+            min_miss: 1e-9,
+            gate: naps_geometry::chi2_quantile(2, 0.95).unwrap(),
+        }
+    }
+
+    fn at(x: f64, y: f64, q: f64, counts: bool) -> SceneFeature {
+        SceneFeature { rho: Vec2::new(x, y), cov: Mat2::identity(), q, ln_miss: (-q).ln_1p(), counts, target: false }
+    }
+
+    /// The closed forms of the module table, case by case.
+    #[test]
+    fn each_case_gives_its_closed_form() {
+        let m = model(DistanceScale::Squared);
+        // The same feature at the same place under both: nothing to tell them apart.
+        let g = pair_gap(&[at(8.0, 0.0, 0.9, true)], &[at(8.0, 0.0, 0.9, true)], &m);
+        assert_eq!((g.detection, g.miss), (0.0, 0.0));
+        // 1 m apart with C_g + C_f = 2I: d² = 1/2, the miss terms cancel.
+        let g = pair_gap(&[at(8.0, 0.0, 0.9, true)], &[at(8.0, 1.0, 0.9, true)], &m);
+        assert!((g.detection - 0.9 * 0.5).abs() < 1e-12 && g.miss.abs() < 1e-12, "{g:?}");
+        // h* alone predicts an a-priori feature: q·(λ − D(2)) and (1 − q)·ln(1 − q).
+        let g = pair_gap(&[at(8.0, 0.0, 0.9, true)], &[], &m);
+        assert!((g.detection - 0.9 * (12.0 - 2.0)).abs() < 1e-12, "{g:?}");
+        assert!((g.miss - 0.1 * 0.1_f64.ln()).abs() < 1e-12, "{g:?}");
+        // ... a created one (no λ): −q·D(2); the half-squared scale halves D.
+        let g = pair_gap(&[at(8.0, 0.0, 0.9, false)], &[], &model(DistanceScale::HalfSquared));
+        assert!((g.detection + 0.9 * 1.0).abs() < 1e-12, "{g:?}");
+        // The rival alone predicts it: h* never sees it, the rival pays −ln(1 − p).
+        let g = pair_gap(&[], &[at(8.0, 0.0, 0.9, true)], &m);
+        assert!(g.detection == 0.0 && (g.miss + 0.1_f64.ln()).abs() < 1e-12, "{g:?}");
+        // Beyond the gate (d² = 50 > 5.99): not a pair, each is alone.
+        let g = pair_gap(&[at(8.0, 0.0, 0.9, true)], &[at(8.0, 10.0, 0.9, true)], &m);
+        assert!((g.detection - 9.0).abs() < 1e-12 && (g.miss - (0.1 * 0.1_f64.ln() - 0.1_f64.ln())).abs() < 1e-12);
+    }
+
+    /// The pairing takes the nearest rival feature, the most detectable first, each once.
+    #[test]
+    fn pairing_is_nearest_and_one_to_one() {
+        let m = model(DistanceScale::Squared);
+        let truth = [at(8.0, 0.0, 0.5, true), at(8.0, 0.5, 0.9, true)];
+        let rival = [at(8.0, 0.5, 0.9, true)];
+        // The 0.9 feature pairs with its twin (gap 0); the 0.5 one is then alone.
+        let g = pair_gap(&truth, &rival, &m);
+        assert!((g.detection - 0.5 * 10.0).abs() < 1e-12, "{g:?}");
+    }
+}

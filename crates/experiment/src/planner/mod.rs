@@ -105,6 +105,8 @@ pub enum SeekReason {
 pub struct Decision {
     /// The step about to be flown (1-based).
     pub step: u32,
+    /// The ML robot position the candidate legs start from.
+    pub origin: [f64; 2],
     /// `P̂₀`, the belief of the ML target's decision region.
     pub region_mass: f64,
     /// Hypotheses in the objective (`M`).
@@ -222,6 +224,7 @@ impl Planner {
         let region_mass = belief.region_mass(self.region_radius, &*self.model.method);
         let mut decision = Decision {
             step,
+            origin: belief.ml_pose().map_or([0.0, 0.0], |p| [p.x, p.y]),
             region_mass,
             hypotheses: belief.hypotheses.len(),
             candidates: Vec::new(),

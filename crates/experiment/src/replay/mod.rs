@@ -218,6 +218,68 @@ pub struct ReplayStep {
     pub true_rank: Option<usize>,
     /// The hypotheses drawn, best first.
     pub hyps: Vec<ReplayHypothesis>,
+    /// `mission.plan = "active"`: the planner's decision before this step, if it made one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plan: Option<ReplayPlan>,
+}
+
+/// A decision of the active planner, as the page draws it: each candidate leg from the ML
+/// position, its value and the detection and miss parts of its expected gap.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReplayPlan {
+    /// The ML position the legs start from.
+    pub origin: [f64; 2],
+    /// `P̂₀`, the belief that the target is within d_s of the ML estimate.
+    pub region_mass: f64,
+    /// The chosen candidate, if any.
+    pub chosen: Option<usize>,
+    /// Why the robot seeks now (`threshold`, `budget`), if it does.
+    pub seek: Option<String>,
+    /// The candidates.
+    pub candidates: Vec<ReplayCandidate>,
+}
+
+/// One candidate leg of a [`ReplayPlan`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReplayCandidate {
+    /// `survey`, `target`, or the heading offset (`+30°`).
+    pub label: String,
+    /// The ML positions after each step of the leg.
+    pub path: Vec<[f64; 2]>,
+    /// `P̂(a)` under the planner's objective.
+    pub value: f64,
+    /// Its detection part (nats).
+    pub detection: f64,
+    /// Its miss part (nats).
+    pub miss: f64,
+}
+
+fn replay_plan(d: &crate::planner::Decision) -> ReplayPlan {
+    use crate::planner::{Leg, SeekReason};
+    ReplayPlan {
+        origin: metres(d.origin),
+        region_mass: round_to(d.region_mass, 4),
+        chosen: d.chosen,
+        seek: d.seek.map(|r| match r {
+            SeekReason::Threshold => "threshold".to_string(),
+            SeekReason::Budget => "budget".to_string(),
+        }),
+        candidates: d
+            .candidates
+            .iter()
+            .map(|c| ReplayCandidate {
+                label: match c.leg {
+                    Leg::Survey => "survey".to_string(),
+                    Leg::Target => "target".to_string(),
+                    Leg::Heading { offset_deg, .. } => format!("{offset_deg:+}°"),
+                },
+                path: c.path.iter().map(|p| metres(*p)).collect(),
+                value: round_to(c.value, 4),
+                detection: round_to(c.detection, 3),
+                miss: round_to(c.miss, 3),
+            })
+            .collect(),
+    }
 }
 
 /// Everything the page shows of one mission.
@@ -404,6 +466,7 @@ fn step(t: &TraceStep, l: &LiveStep, prior: &[[f64; 5]], full_maps: bool, target
         alive: l.alive,
         true_rank: t.true_rank,
         hyps: l.hypotheses.iter().map(|h| hypothesis(h, prior, full_maps || h.rank == 0, target)).collect(),
+        plan: t.decision.as_ref().map(replay_plan),
     }
 }
 

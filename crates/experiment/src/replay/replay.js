@@ -166,7 +166,21 @@
     const h = s.hyps[state.sel];
     const fp = $("layer-footprint"), paths = $("layer-paths"), ev = $("layer-evidence");
     const hyps = $("layer-hyps"), dets = $("layer-detections"), truth = $("layer-truth");
-    [fp, paths, ev, hyps, dets, truth].forEach(clear);
+    const plan = $("layer-plan");
+    [fp, paths, ev, hyps, dets, truth, plan].forEach(clear);
+    // The active planner's decision before this step: every candidate leg from the ML position.
+    if (s.plan) {
+      s.plan.candidates.forEach((c, i) => {
+        const chosen = i === s.plan.chosen ? " plan-chosen" : "";
+        const pts = [s.plan.origin, ...c.path];
+        const line = el("polyline", { class: "plan-leg" + chosen, points: polyline(pts), "data-leg": c.label, "data-value": c.value }, plan);
+        const title = el("title", {}, line);
+        title.textContent = `${c.label}: value ${fmt(c.value, 3)} (detection ${fmt(c.detection, 2)}, miss ${fmt(c.miss, 2)})`;
+        const end = pts[pts.length - 1];
+        const t = el("text", { class: "plan-label" + chosen, x: X(end[0]) + 0.6 * unit, y: Y(end[1]) }, plan);
+        t.textContent = `${c.label} ${fmt(c.value, 2)}`;
+      });
+    }
     // The swept area filled (one path: overlapping sweeps fill once), the
     // last sweep — the end pose's sector — outlined.
     const lastSweep = s.sweeps.slice(-1);
@@ -239,6 +253,24 @@
       : data.true_lost_step !== null ? `the true history was lost at step ${data.true_lost_step}` : "the true history is not alive";
     html("div", `${s.seeking ? "seeking the target" : "surveying"} · ${alive} · ${s.detections.length} detection(s) · ${truthNote}`, info);
     if (state.note) html("div", state.note, info, "note");
+    // The planner's decision: region mass, each candidate's value and the parts of its gap.
+    const planInfo = $("plan-info");
+    clear(planInfo);
+    if (s.plan) {
+      const p = s.plan;
+      const verdict = p.seek ? `seek (${p.seek})` : `fly ${p.candidates[p.chosen] ? p.candidates[p.chosen].label : "–"}`;
+      html("div", `planner: P(target within d_s of the ML estimate) = ${fmt(p.region_mass, 3)} · ${verdict}`, planInfo);
+      if (p.candidates.length > 0) {
+        const table = html("table", null, planInfo);
+        const head = html("tr", null, table);
+        for (const c of ["leg", "value", "detection", "miss"]) html("th", c, head);
+        p.candidates.forEach((c, i) => {
+          const tr = html("tr", null, table, "plan-row" + (i === p.chosen ? " plan-chosen" : ""));
+          html("td", c.label, tr);
+          for (const [v, d] of [[c.value, 3], [c.detection, 2], [c.miss, 2]]) html("td", fmt(v, d), tr);
+        });
+      }
+    }
     // The list of hypotheses.
     const list = $("hyp-list");
     clear(list);
@@ -390,7 +422,7 @@
   function selftest() {
     const problems = [];
     const drawnPerStep = [];
-    let clicks = 0, evidenceRows = 0;
+    let clicks = 0, evidenceRows = 0, planSteps = 0, legsDrawn = 0;
     const slider = $("slider");
     for (let k = 0; k < steps.length; k++) {
       slider.value = String(k);
@@ -401,6 +433,17 @@
       drawnPerStep.push(drawn);
       if (drawn !== s.hyps.length) problems.push(`step ${s.step}: ${drawn} hypotheses drawn, the data has ${s.hyps.length}`);
       if (isTree && drawn !== s.alive) problems.push(`step ${s.step}: ${drawn} drawn, ${s.alive} alive`);
+      // The planner's legs: one drawn and one listed per candidate, the chosen one marked once.
+      const want = s.plan ? s.plan.candidates.length : 0;
+      const legs = document.querySelectorAll("#layer-plan .plan-leg").length;
+      const planRows = document.querySelectorAll("#plan-info tr.plan-row").length;
+      const chosenDrawn = document.querySelectorAll("#layer-plan polyline.plan-chosen").length;
+      const chosenWant = s.plan && s.plan.chosen !== null && s.plan.chosen !== undefined ? 1 : 0;
+      if (legs !== want || planRows !== want || chosenDrawn !== chosenWant) {
+        problems.push(`step ${s.step}: ${want} candidate legs, ${legs} drawn, ${planRows} listed, ${chosenDrawn} marked chosen (want ${chosenWant})`);
+      }
+      if (s.plan) planSteps++;
+      legsDrawn += legs;
       const rows = document.querySelectorAll("#hyp-list tr.row").length;
       if (rows !== s.hyps.length) problems.push(`step ${s.step}: ${rows} rows listed, ${s.hyps.length} in the data`);
       for (let i = 0; i < s.hyps.length; i++) {
@@ -428,7 +471,7 @@
     if (state.timer !== null) problems.push("pause did not stop");
     const ok = problems.length === 0 && errors.length === 0;
     const out = $("selftest");
-    out.textContent = `selftest: ${ok ? "PASS" : "FAIL"} steps=${steps.length} hypotheses=${drawnPerStep.reduce((a, b) => a + b, 0)} clicks=${clicks} evidence_rows=${evidenceRows}`
+    out.textContent = `selftest: ${ok ? "PASS" : "FAIL"} steps=${steps.length} hypotheses=${drawnPerStep.reduce((a, b) => a + b, 0)} clicks=${clicks} evidence_rows=${evidenceRows} plan_steps=${planSteps} legs=${legsDrawn}`
       + [...problems, ...errors].map((p) => "\n" + p).join("");
     out.className = ok ? "pass" : "fail";
     out.dataset.drawn = drawnPerStep.join(",");
