@@ -44,6 +44,7 @@
 pub mod atomic;
 pub mod estimator;
 pub mod mission;
+pub mod planner;
 pub mod run;
 pub mod stats;
 pub mod tree_config;
