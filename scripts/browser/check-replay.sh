@@ -11,7 +11,8 @@
 # file://…#selftest — the page steps its own slider through every step,
 # clicks every hypothesis, compares what it drew with its data and writes
 # PASS or FAIL into the DOM — and checks the dumped DOM: the verdict, the
-# hypotheses drawn per step against the trace, no console error. Then it
+# hypotheses drawn per step against the trace, no console error, and at the
+# last step every drawn ellipse and true detection where the trace puts it. Then it
 # screenshots the NAPS replay at step 9 with hypothesis 3 selected and checks
 # the PNG is not blank. Exit 0: all passed; 1: a check failed (the message
 # says which); 2: chromium or python3 is missing.
@@ -53,7 +54,9 @@ browse() { # browse LOG ARGS… — one headless run with its own profile
 failed=0
 for scorer in pos naps ums nn jcbb pf pf_naps; do
   "$bin" mission --seed 1 --mission 0 --scorer "$scorer" --html "$tmp/$scorer.html" --trace "$tmp/$scorer.json" >/dev/null
-  if ! browse "$tmp/$scorer.log" --virtual-time-budget=30000 --dump-dom "file://$tmp/$scorer.html#selftest" >"$tmp/$scorer.dom"; then
+  # Opened at the trace's last step, whose geometry check_replay.py compares with the trace.
+  last=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["steps"][-1]["step"])' "$tmp/$scorer.json")
+  if ! browse "$tmp/$scorer.log" --virtual-time-budget=30000 --dump-dom "file://$tmp/$scorer.html#selftest&step=$last" >"$tmp/$scorer.dom"; then
     echo "FAIL  $scorer: chromium exited non-zero:"; tail -5 "$tmp/$scorer.log"; failed=1; continue
   fi
   python3 scripts/browser/check_replay.py dom "$tmp/$scorer.dom" "$tmp/$scorer.json" "$tmp/$scorer.log" || failed=1

@@ -6,7 +6,13 @@
       PASS; the number of hypotheses it drew at every step equals the trace's
       (the tree draws every live hypothesis; a single filter and a particle
       filter draw one estimate); the browser's console stayed empty (no
-      message, no uncaught exception).
+      message, no uncaught exception). And the geometry of the step the page
+      shows (opened at #selftest&step=LAST, the trace's last step): every
+      drawn hypothesis ellipse has the centre, axes and rotation of the 95 %
+      ellipse of the trace's pose and covariance (the tree's final hypotheses
+      by rank; the ML of the step for the others), and every true detection is
+      drawn where the trace says it points — computed here from the trace,
+      not from the page's data, to 1e-6 m.
 
   check_replay.py png SHOT.png [MIN_COLOURS]
       The screenshot is a PNG with at least MIN_COLOURS (default 32)
@@ -15,6 +21,7 @@
 Each prints one line, "ok …" or "FAIL …", and exits 1 on failure.
 """
 import json
+import math
 import re
 import struct
 import sys
@@ -52,7 +59,57 @@ def check_dom(dom_path, trace_path, log_path):
     bad = [line for line in log.splitlines() if "CONSOLE" in line or "Uncaught" in line]
     if bad:
         fail(f"{log_path}: the browser's console was not empty:\n  " + "\n  ".join(bad[:5]))
-    print(f"ok    {scorer}: {verdict[0].strip()}; drawn per step = trace's ({len(want)} steps)")
+    drawn_ok = check_geometry(dom, dom_path, trace, scorer)
+    print(f"ok    {scorer}: {verdict[0].strip()}; drawn per step = trace's ({len(want)} steps); {drawn_ok}")
+
+
+K95 = math.sqrt(5.991464547107979)  # the 95 % ellipse: χ²₂(0.95)
+TOL = 1e-6  # metres (and degrees): the page and this script use the same formulas in double precision
+
+
+def attrs_of(tag):
+    return dict(re.findall(r'([\w-]+)="([^"]*)"', tag))
+
+
+def expected_ellipse(pose, cov):
+    """(cx, cy, rx, ry, deg) of the page's SVG ellipse (y is −North) for a pose and a row-major 3×3 covariance."""
+    sxx, sxy, syy = cov[0], cov[1], cov[4]
+    a = 0.5 * (sxx + syy)
+    b = math.sqrt(max(0.0, 0.25 * (sxx - syy) ** 2 + sxy * sxy))
+    rx = max(K95 * math.sqrt(max(0.0, a + b)), 1e-3)
+    ry = max(K95 * math.sqrt(max(0.0, a - b)), 1e-3)
+    deg = 0.5 * math.atan2(2 * sxy, sxx - syy) * 180 / math.pi
+    return pose["x"], -pose["y"], rx, ry, deg
+
+
+def check_geometry(dom, dom_path, trace, scorer):
+    last = trace["steps"][-1]
+    layer = re.search(r'<g id="layer-hyps"[^>]*>(.*?)</g>\s*<g id="layer-detections"', dom, re.S)
+    if not layer:
+        fail(f"{dom_path}: no hypothesis layer")
+    drawn = {}
+    for m in re.finditer(r'<g class="hyp[^"]*" data-rank="(\d+)">\s*<ellipse([^>]*)>', layer.group(1)):
+        drawn[int(m.group(1))] = attrs_of(m.group(2))
+    if scorer in TREE:
+        want = {h["rank"]: (h["pose"], h["cov"]) for h in trace["final_hypotheses"]}
+    else:
+        want = {0: (last["ml_pose"], last["ml_cov"])}
+    if sorted(drawn) != sorted(want):
+        fail(f"{dom_path}: at step {last['step']} the page drew ranks {sorted(drawn)}, the trace has {sorted(want)}")
+    for rank, (pose, cov) in want.items():
+        cx, cy, rx, ry, deg = expected_ellipse(pose, cov)
+        a = drawn[rank]
+        rot = re.match(r"rotate\(([-\d.e+]+) ([-\d.e+]+) ([-\d.e+]+)\)", a.get("transform", ""))
+        got = (float(a["cx"]), float(a["cy"]), float(a["rx"]), float(a["ry"]), -float(rot.group(1)) if rot else float("nan"))
+        if any(not abs(g - w) <= TOL * max(1.0, abs(w)) for g, w in zip(got, (cx, cy, rx, ry, deg))):
+            fail(f"{dom_path}: step {last['step']}, rank {rank}: drawn (cx, cy, rx, ry, deg) = {got}, "
+                 f"the trace's 95 % ellipse is {(cx, cy, rx, ry, deg)}")
+    circles = [attrs_of(t) for t in re.findall(r'<circle class="detection-true"([^>]*)>', dom)]
+    points = [(float(c["cx"]), -float(c["cy"])) for c in circles]
+    wanted = [tuple(d["world"]) for d in last["detections"]]
+    if len(points) != len(wanted) or any(math.dist(p, w) > TOL * max(1.0, math.hypot(*w)) for p, w in zip(points, wanted)):
+        fail(f"{dom_path}: step {last['step']}: true detections drawn at {points}, the trace has them at {wanted}")
+    return f"step {last['step']}: {len(want)} ellipse(s) and {len(wanted)} detection(s) where the trace puts them"
 
 
 def png_pixels(path):

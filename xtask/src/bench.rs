@@ -38,7 +38,7 @@ USAGE:
     cargo xtask bench [OPTIONS]
 
 OPTIONS:
-    --quick              Fewer samples (about 1 minute instead of about 5)
+    --quick              Fewer samples (the quick counts below)
     --missions N         Missions per scorer for the timings (default 200; quick 50)
                          and for the `naps run` throughput runs (default 100; quick 20)
     --sweep-missions M   Missions timed per sweep point and series for the projection

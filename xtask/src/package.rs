@@ -33,12 +33,12 @@ OPTIONS:
     --skip-standalone  Do not build examples/standalone
     -h, --help         Print this help
 
-`cargo package --workspace --exclude xtask --locked` packages naps-geometry, naps-ekf,
-naps-negative-info, naps-scenario, naps-hypotheses, naps-experiment and naps in dependency
+`cargo package --workspace --exclude xtask --locked` packages every crate of the workspace but
+xtask — naps-geometry, naps-ekf, naps-baselines, naps-negative-info, naps-hypotheses,
+naps-mrclam, naps-particle, naps-scenario, naps-experiment, naps and naps-cli — in dependency
 order, each against the others' just-packaged `.crate` files; the packages are left in
 TARGET/package-verify/package. Verification builds each of them from its `.crate` alone, in
-TARGET/package-verify (about 5 minutes on two cores the first time, 1–2 minutes after);
-`--no-verify` takes about 15 s.
+TARGET/package-verify (minutes the first time; `--no-verify` takes seconds).
 ";
 
 /// The options of `cargo xtask package`.

@@ -28,8 +28,8 @@ USAGE:
     cargo xtask reproduce [OPTIONS]
 
 OPTIONS:
-    --quick          Each sweep file's quick n (the whole set, 12 800 missions, in about 40 s
-                     on 2 cores) instead of the thesis' n (432 000 missions, about 55 minutes)
+    --quick          Each sweep file's quick n (the whole set, 12 800 missions) instead of the
+                     thesis' n (432 000 missions); measured times in docs/PERFORMANCE.md
     --figure ID      Only this figure: 4-1 (the world picture), 4-2, 4-4 … 4-8, table4-1
                      (also accepted: fig4-4, a file stem of fixtures/figures/)
     --missions N     Missions per point and series for every sweep (overrides --quick)

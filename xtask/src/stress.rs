@@ -31,8 +31,8 @@ Checks: no panic, no mission error, every number of every record finite; for the
 missions also every pose, covariance (symmetric, non-negative variances) and score of the
 replay. Reports per scorer the successes, how missions ended (arrived, budget, extinct), the
 most hypotheses alive, every diagnostic counter of the tree summed, and the wall time.
-A baseline mission costs 3–7 ms per scorer on one core: the defaults take about 15 minutes on two
-(2026-12-12: 605 s for the baseline missions, the extreme ones after).
+The defaults fly 110 000 missions per scorer: tens of minutes on two cores (docs/PERFORMANCE.md
+gives the measured cost of a baseline mission).
 ";
 
 /// The arguments of the `stress` example, or `None` after printing the help.
@@ -73,6 +73,18 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
     let Some(forwarded) = parse(args)? else { return Ok(()) };
     let root = crate::util::workspace_root();
     let started = Instant::now();
+    // The build first, with cargo's own progress on stderr: on a fresh
+    // checkout it takes minutes, and `run --quiet` alone showed nothing.
+    eprintln!("stress: building the release stress example (minutes the first time) …");
+    let built = Command::new(crate::util::cargo())
+        .args(["build", "--release", "-p", "naps-experiment", "--example", "stress"])
+        .current_dir(&root)
+        .status()
+        .map_err(|e| Failure::runtime(format!("cannot run cargo: {e}")))?;
+    if !built.success() {
+        return Err(Failure::runtime(format!("stress: the example failed to build ({built})")));
+    }
+    eprintln!("stress: built after {:.0} s; flying", started.elapsed().as_secs_f64());
     let status = Command::new(crate::util::cargo())
         .args(["run", "--quiet", "--release", "-p", "naps-experiment", "--example", "stress", "--"])
         .args(&forwarded)

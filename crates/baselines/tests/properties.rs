@@ -291,3 +291,34 @@ fn the_generators_make_hard_problems() {
         assert!(row.iter().zip(least).all(|(c, l)| *c >= l), "{row:?} below {least:?}");
     }
 }
+
+/// The joint gate at its boundary: two measurements, each with one
+/// candidate, diagonal `HPHᵀ = I` and `R = 0`, so the pair's joint statistic
+/// is exactly the sum of the two individual ones. The second is set so that
+/// the sum is the χ²₄(0.95) gate × (1 ± 1e-9): above, the two cannot be
+/// paired together and JCBB pairs one; below, both. The gate value comes
+/// from the χ² quantile, not from the search. (The golden cases sit at least
+/// 1.2e-3 from every gate and let a 0.1 % relaxation of `d <= g` pass.)
+#[test]
+fn jcbb_rejects_a_joint_statistic_just_above_the_gate_and_accepts_it_just_below() {
+    let g = naps_geometry::chi2_quantile(4, 0.95).unwrap();
+    for (factor, pairs) in [(1.0 + 1e-9, 1), (1.0 - 1e-9, 2)] {
+        let (a, b) = (5.0, g * factor - 5.0);
+        let h = vec![RangeBearing::new(5.0, 0.0), RangeBearing::new(10.0, 0.0)];
+        let mut hph = vec![0.0; 16];
+        for i in 0..4 {
+            hph[i * 4 + i] = 1.0;
+        }
+        let z = vec![RangeBearing::new(5.0 + a.sqrt(), 0.0), RangeBearing::new(10.0 + f64::sqrt(b), 0.0)];
+        let compat =
+            Compatibility::new(MatrixPrediction::new(h, hph, z, vec![Mat2::zeros(); 2]).unwrap(), 0.95).unwrap();
+        assert_eq!(compat.gates().joint(2).unwrap(), g, "the gate is the χ²₄ quantile");
+        let joint = compat.joint_mahalanobis_sq(&[(0, 0), (1, 1)]).unwrap();
+        assert!((joint / (g * factor) - 1.0).abs() < 1e-12, "joint {joint} vs {}", g * factor);
+        assert_eq!((compat.candidates(0).len(), compat.candidates(1).len()), (1, 1));
+        let ours = jcbb(&compat, &JcbbConfig::default());
+        let paired = ours.assignment.iter().flatten().count();
+        assert_eq!(paired, pairs, "gate × {factor}: {:?}", ours.assignment);
+        assert_eq!(exhaustive(&compat, TieBreak::FirstFound).0.iter().flatten().count(), pairs);
+    }
+}

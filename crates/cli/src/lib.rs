@@ -32,6 +32,11 @@ mod run;
 mod sweep;
 mod world;
 
+/// The README (its code blocks are shell commands: nothing to compile).
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 /// A failure to report: the message is printed on stderr, the code is the exit code.
 #[derive(Debug)]
 pub(crate) struct Failure {

@@ -1,7 +1,7 @@
 //! `naps merge`: combine the shards of sweeps into the outputs of one run.
 
 use super::Failure;
-use super::common::{guard_output, write_atomic};
+use super::common::{OutKind, check_outputs, guard_output, write_atomic};
 use super::sweep::print_summary;
 use naps_experiment::sweep::{ShardHeader, ShardInput, merge};
 use std::collections::BTreeMap;
@@ -49,6 +49,7 @@ fn read(path: &Path) -> Result<String, Failure> {
 }
 
 pub(crate) fn run(args: Args) -> Result<(), Failure> {
+    check_outputs(&[("--out", &args.out, OutKind::Dir)])?;
     let mut dirs: Vec<PathBuf> = Vec::new();
     for d in &args.dirs {
         let canonical = d.canonicalize().map_err(|e| Failure::config(format!("'{}': {e}", d.display())))?;
@@ -89,11 +90,16 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
             dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
         )));
     }
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| Failure::runtime(format!("cannot create '{}': {e}", args.out.display())))?;
+    // Every merge and guard first: a failed merge creates no directory and writes nothing.
+    let mut merged = Vec::with_capacity(groups.len());
     for (figure, shards) in &groups {
         let (sweep, n, outputs) = merge(shards).map_err(Failure::config)?;
         guard_output(&args.out.join(format!("{figure}.json")), &sweep, n, args.force)?;
+        merged.push((figure, shards, sweep, n, outputs));
+    }
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| Failure::runtime(format!("cannot create '{}': {e}", args.out.display())))?;
+    for (figure, shards, sweep, n, outputs) in merged {
         let files = [
             (format!("{figure}.csv"), &outputs.summary_csv),
             (format!("{figure}.svg"), &outputs.svg),

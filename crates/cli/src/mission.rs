@@ -1,13 +1,14 @@
 //! `naps mission`: fly and replay one mission.
 
 use super::Failure;
-use super::common::{load_config, write_atomic, write_json};
+use super::common::{OutKind, check_outputs, load_config, write_atomic};
 use naps_experiment::Estimator;
 use naps_experiment::mission::{fly, fly_live};
 use naps_experiment::replay::{ReplayData, ReplayOptions};
 use naps_experiment::tree_config::Prepared;
 use naps_scenario::rng::MissionSeed;
 use naps_scenario::sample_world;
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// Arguments of `naps mission`.
@@ -62,6 +63,14 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
             config.with_override("negative_info.method", toml::Value::String(ni.clone())).map_err(Failure::config)?;
     }
     let prep = Prepared::new(config).map_err(Failure::config)?;
+    let outputs: Vec<(&str, &std::path::Path, OutKind)> =
+        [("--svg", &args.svg), ("--trace", &args.trace), ("--html", &args.html)]
+            .into_iter()
+            .filter_map(|(flag, p)| p.as_deref().map(|p| (flag, p, OutKind::File)))
+            .collect();
+    check_outputs(&outputs)?;
+    // Stdout is written once every file is: a failure prints nothing there.
+    let mut out = String::new();
     let seed = MissionSeed { master: args.seed, mission: args.mission };
     let world = sample_world(&prep.config, &seed);
     // A replay records every live hypothesis at every step; the trace is the same either way.
@@ -73,7 +82,8 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         let Some(trace) = trace else { return Err(Failure::runtime("the mission returned no trace")) };
         (record, trace, None)
     };
-    println!(
+    let _ = writeln!(
+        out,
         "mission {} of seed {} with {}: {} — final distance {:.2} m (success radius {} m)",
         args.mission,
         args.seed,
@@ -82,7 +92,8 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         record.final_distance,
         prep.config.mission.success_radius
     );
-    println!(
+    let _ = writeln!(
+        out,
         "  target feature {} at ({:.2}, {:.2}); {} steps ({} seeking), ended by {:?}",
         world.target,
         world.true_features[world.target][0],
@@ -91,7 +102,8 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         record.seek_steps,
         record.ending
     );
-    println!(
+    let _ = writeln!(
+        out,
         "  hypotheses: max {}, final {}; true association history {}",
         record.max_hypotheses,
         record.final_hypotheses,
@@ -101,13 +113,17 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
             None => "did not survive".to_string(),
         }
     );
-    println!(
+    let _ = writeln!(
+        out,
         "  ML score terms: ΣD = {:.3}, ΣN_f = {}, ΣC_neg = {:.3}; {} detections",
         record.ml_terms.mahalanobis, record.ml_terms.matches, record.ml_terms.negative, record.detections
     );
+    // Every output is made before the first is written, so that a failure
+    // while making one leaves no other behind.
+    let mut files: Vec<(&std::path::Path, Vec<u8>, String)> = Vec::new();
     if let Some(path) = &args.trace {
-        write_json(path, &trace)?;
-        println!("  trace written to {}", path.display());
+        let text = serde_json::to_string_pretty(&trace).map_err(Failure::runtime)?;
+        files.push((path, text.into_bytes(), format!("  trace written to {}", path.display())));
     }
     // One title for the picture and the replay.
     let title = format!(
@@ -119,8 +135,7 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
     );
     if let Some(path) = &args.svg {
         let svg = naps_experiment::render::mission_svg(&trace, &prep.config, &title);
-        write_atomic(path, svg.as_bytes())?;
-        println!("  picture written to {}", path.display());
+        files.push((path, svg.into_bytes(), format!("  picture written to {}", path.display())));
     }
     if let (Some(path), Some(live)) = (&args.html, &live) {
         let title = format!("NAPS replay: {title}");
@@ -128,8 +143,13 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
             ReplayData::simulated(live, &prep.config, (args.seed, args.mission), &title, ReplayOptions::default())
                 .map_err(Failure::runtime)?;
         let page = naps_experiment::replay::page::html(&data).map_err(Failure::runtime)?;
-        write_atomic(path, page.as_bytes())?;
-        println!("  replay written to {} ({} kB)", path.display(), page.len().div_ceil(1000));
+        let line = format!("  replay written to {} ({} kB)", path.display(), page.len().div_ceil(1000));
+        files.push((path, page.into_bytes(), line));
     }
+    for (path, bytes, line) in files {
+        write_atomic(path, &bytes)?;
+        let _ = writeln!(out, "{line}");
+    }
+    print!("{out}");
     Ok(())
 }

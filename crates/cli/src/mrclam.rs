@@ -1,7 +1,7 @@
 //! `naps mrclam`: the UTIAS MRCLAM datasets (real data) — calibrate the camera,
 //! check its detection models, fly the estimators.
 use super::Failure;
-use super::common::{write_atomic, write_json};
+use super::common::{OutKind, check_outputs, write_atomic, write_json};
 use naps_experiment::realdata::{self, DetectionSet, MapChange, RealDataOptions, RealEstimator};
 use naps_mrclam::{CalibrateOptions, DATASET6_PROFILE, Dataset, MrclamError, SensorProfile, calibrate};
 use std::path::PathBuf;
@@ -82,6 +82,47 @@ impl Recorded {
     }
 }
 
+/// Records of a file that came out of time order (the reader re-sorts them, stably).
+#[derive(Debug, serde::Serialize)]
+struct Reordered {
+    /// The file.
+    file: String,
+    /// Records earlier than the record before them.
+    out_of_order: usize,
+}
+
+/// Every file of `robots` (default: all) with records out of time order.
+fn reordered(data: &Dataset, dir: &std::path::Path, robots: Option<&[u32]>) -> Vec<Reordered> {
+    let mut out = Vec::new();
+    for log in data.robots.iter().filter(|r| robots.is_none_or(|ids| ids.contains(&r.id))) {
+        for (kind, report) in ["Groundtruth", "Odometry", "Measurement"].iter().zip(&log.reports) {
+            if report.out_of_order > 0 {
+                let file = dir.join(format!("Robot{}_{kind}.dat", log.id)).display().to_string();
+                out.push(Reordered { file, out_of_order: report.out_of_order });
+            }
+        }
+    }
+    out
+}
+
+/// One line on what the reader re-sorted.
+fn reordered_line(list: &[Reordered]) -> String {
+    if list.is_empty() {
+        return "input:    every record in time order\n".to_string();
+    }
+    let total: usize = list.iter().map(|r| r.out_of_order).sum();
+    let files: Vec<String> = list.iter().map(|r| format!("{} {}", r.file, r.out_of_order)).collect();
+    format!("input:    {total} record(s) out of time order, re-sorted by time: {}\n", files.join(", "))
+}
+
+/// The JSON of `naps mrclam run`: the report and what the reader re-sorted.
+#[derive(serde::Serialize)]
+struct RunJson<'a> {
+    #[serde(flatten)]
+    report: &'a realdata::report::Report,
+    reordered: Vec<Reordered>,
+}
+
 #[derive(Debug, clap::Args)]
 struct ReliabilityArgs {
     #[command(flatten)]
@@ -101,6 +142,8 @@ struct ReliabilityArgs {
 }
 
 #[derive(Debug, clap::Args)]
+// Negative numbers reach the value parser and the validation, which name the flag.
+#[command(allow_negative_numbers = true)]
 struct RunArgs {
     #[command(flatten)]
     recorded: Recorded,
@@ -225,33 +268,59 @@ fn realdata_failure(e: realdata::RealDataError) -> Failure {
     match e {
         realdata::RealDataError::Mrclam(e) => failure(e),
         realdata::RealDataError::Experiment(e) => Failure::runtime(e),
+        // An option out of range is named by the flag that set it.
+        realdata::RealDataError::Invalid { what, value, rule } => {
+            let flag = match what {
+                "start_sigma (position)" => "--start-sigma".to_string(),
+                "start_sigma (heading)" => "--start-heading-sigma".to_string(),
+                "seeds" | "map_sigma" | "segment_every" | "horizon" | "skip" | "match_weight" | "estimators" => {
+                    format!("--{}", what.replace('_', "-"))
+                }
+                _ => return Failure::config(format!("{what} = {value}: {rule}")),
+            };
+            Failure::config(format!("{flag} {value}: {rule} ({what})"))
+        }
         e => Failure::config(e),
     }
 }
 
+/// The `(flag, path)` pairs that are given, as files to check.
+fn files<'a>(outputs: &[(&'static str, &'a Option<PathBuf>)]) -> Vec<(&'static str, &'a std::path::Path, OutKind)> {
+    outputs.iter().filter_map(|(flag, p)| p.as_deref().map(|p| (*flag, p, OutKind::File))).collect()
+}
+
 fn run_reliability(a: ReliabilityArgs) -> Result<(), Failure> {
+    check_outputs(&files(&[("--svg", &a.svg), ("--json", &a.json)]))?;
     let (data, profile) = a.recorded.load()?;
     let r = {
         use realdata::reliability::{Occluded, reliability};
         let occluded = if a.occluded == "drop" { Occluded::Drop } else { Occluded::Keep };
         reliability(&data, &profile, a.recorded.robots.as_deref(), occluded).map_err(realdata_failure)?
     };
-    print!("{}", r.table());
+    // Stdout after the files: a failure prints nothing there.
+    let mut out = r.table();
     if let Some(path) = &a.svg {
         let robots = r.robots.iter().map(u32::to_string).collect::<Vec<_>>().join(",");
         let title = format!("{}, robots {robots}: predicted P_D against detections", data.name);
         write_atomic(path, r.svg(&title).as_bytes())?;
-        println!("diagram:  {}", path.display());
+        out.push_str(&format!("diagram:  {}\n", path.display()));
     }
     if let Some(path) = &a.json {
         write_json(path, &r)?;
-        println!("report:   {}", path.display());
+        out.push_str(&format!("report:   {}\n", path.display()));
     }
+    print!("{out}");
     Ok(())
 }
 
 fn run_run(a: RunArgs) -> Result<(), Failure> {
+    let mut outputs = files(&[("--json", &a.json)]);
+    if a.svg > 0 {
+        outputs.push(("--svg-dir", &a.svg_dir, OutKind::Dir));
+    }
+    check_outputs(&outputs)?;
     let (data, profile) = a.recorded.load()?;
+    let reordered = reordered(&data, &a.recorded.data, a.recorded.robots.as_deref());
     let options = RealDataOptions {
         robots: a.recorded.robots,
         seeds: a.seeds,
@@ -289,7 +358,8 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
     let report = realdata::run(&data, &profile, &options, Some(&naps_experiment::realdata::pd::model))
         .map_err(realdata_failure)?;
     let wall = t.elapsed().as_secs_f64();
-    print!("{}", report.table());
+    // Stdout after the files: a failure prints nothing there.
+    let mut out = report.table();
     let runs = report.rows.iter().map(|r| r.run).max().map_or(0, |m| m + 1);
     eprintln!(
         "{runs} runs × {} estimators in {wall:.1} s on {} threads",
@@ -299,31 +369,46 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
     for (e, mean, max, per_frame) in report.timing() {
         eprintln!("  {:<8} {:.3} s per run (max {:.3} s), {:.3} ms per frame", e.name(), mean, max, per_frame);
     }
+    eprint!("{}", reordered_line(&reordered));
+    if a.svg > 0 && report.pictures.is_empty() {
+        eprintln!(
+            "note: --svg {} drew nothing: the pictures show naps_pd, naps or pos (the first flown of them), \
+             and --estimators named none of them",
+            a.svg
+        );
+    }
     if !report.pictures.is_empty() {
         std::fs::create_dir_all(&a.svg_dir)
             .map_err(|e| Failure::runtime(format!("--svg-dir {}: {e}", a.svg_dir.display())))?;
         for (name, svg) in &report.pictures {
             write_atomic(&a.svg_dir.join(name), svg.as_bytes())?;
         }
-        println!("pictures: {} in {}", report.pictures.len(), a.svg_dir.display());
+        out.push_str(&format!("pictures: {} in {}\n", report.pictures.len(), a.svg_dir.display()));
     }
     if let Some(path) = &a.json {
-        write_json(path, &report)?;
-        println!("report:   {}", path.display());
+        write_json(path, &RunJson { report: &report, reordered })?;
+        out.push_str(&format!("report:   {}\n", path.display()));
     }
+    print!("{out}");
     Ok(())
 }
 
 fn run_calibrate(a: CalibrateArgs) -> Result<(), Failure> {
+    check_outputs(&files(&[("--out", &a.out)]))?;
     let data = Dataset::from_dir(&a.data).map_err(failure)?;
+    let reordered = reordered_line(&reordered(&data, &a.data, a.robots.as_deref()));
     let options = CalibrateOptions { robots: a.robots, ..CalibrateOptions::default() };
     let profile = calibrate(&data, &options).map_err(failure)?;
     let text = profile.to_toml();
     match &a.out {
-        None => print!("{text}"),
+        // The profile on stdout; what the reader re-sorted on stderr.
+        None => {
+            print!("{text}");
+            eprint!("{reordered}");
+        }
         Some(out) => {
             write_atomic(out, text.as_bytes())?;
-            print!("{}", summary(&profile));
+            print!("{}{reordered}", summary(&profile));
             println!("profile:  {}", out.display());
         }
     }

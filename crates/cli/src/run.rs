@@ -62,15 +62,36 @@ fn parse_scorer(s: &str) -> Result<Estimator, String> {
     s.parse()
 }
 
+/// The most missions one command flies per estimator ([choice]: every record
+/// of a run is held in memory, a few hundred bytes per mission and
+/// estimator; 10⁹ missions are months of CPU already).
+pub(crate) const MAX_MISSIONS: u64 = 1_000_000_000;
+
+/// `--missions` within [1, [`MAX_MISSIONS`]], and the missions
+/// `first .. first + missions` within the u64 indices.
+pub(crate) fn check_missions(missions: u64, first: u64) -> Result<(), Failure> {
+    if missions == 0 {
+        return Err(Failure::config("--missions = 0: must be >= 1"));
+    }
+    if missions > MAX_MISSIONS {
+        return Err(Failure::config(format!("--missions = {missions}: must be <= {MAX_MISSIONS}")));
+    }
+    if first.checked_add(missions).is_none() {
+        return Err(Failure::config(format!(
+            "--first = {first} with --missions = {missions}: --first + --missions must be <= {} (2^64 - 1)",
+            u64::MAX
+        )));
+    }
+    Ok(())
+}
+
 pub(crate) fn run(args: Args) -> Result<(), Failure> {
     let mut config = load_config(args.config.as_deref())?;
     if let Some(ni) = &args.ni {
         config =
             config.with_override("negative_info.method", toml::Value::String(ni.clone())).map_err(Failure::config)?;
     }
-    if args.missions == 0 {
-        return Err(Failure::config("--missions = 0: must be >= 1"));
-    }
+    check_missions(args.missions, args.first)?;
     let mut scorers: Vec<Estimator> = Vec::new();
     for s in &args.scorers {
         if !scorers.contains(s) {

@@ -1,7 +1,7 @@
 //! `naps sweep`: one thesis figure — a parameter sweep of paired missions.
 
 use super::Failure;
-use super::common::{guard_output, interrupt_flag, progress_bar, write_atomic};
+use super::common::{OutKind, check_outputs, guard_output, interrupt_flag, progress_bar, write_atomic};
 use naps_experiment::sweep::{
     CacheUse, FlightCache, MissionRow, PointSummary, Shard, Sweep, SweepError, missions_csv, parse_missions_csv,
 };
@@ -62,7 +62,7 @@ pub(crate) struct Args {
     /// Missions per point and series (default: the file's n, the thesis' n).
     #[arg(long, short = 'n', value_name = "N", conflicts_with = "quick")]
     missions: Option<u64>,
-    /// Use the file's quick n (seconds per figure; about 40 s for all of them).
+    /// Use the file's quick n (seconds per figure).
     #[arg(long)]
     quick: bool,
     /// Fly only shard K of N: the missions i with i % N == K, at every point.
@@ -103,9 +103,7 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         (None, true) => sweep.quick_n,
         (None, false) => sweep.n,
     };
-    if n == 0 {
-        return Err(Failure::config("--missions = 0: must be >= 1"));
-    }
+    super::run::check_missions(n, 0)?;
     let shard = args.shard.unwrap_or(Shard::WHOLE);
     let all = sweep.points.len();
     let selected: Vec<usize> = match &args.points {
@@ -139,6 +137,11 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         println!("missions {flights}");
         return Ok(());
     }
+    let mut outputs = vec![("--out", args.out.as_path(), OutKind::Dir)];
+    if let Some(cache) = &args.flight_cache {
+        outputs.push(("--flight-cache", cache.as_path(), OutKind::Dir));
+    }
+    check_outputs(&outputs)?;
     let manifest = if shard.is_whole() {
         args.out.join(format!("{}.json", sweep.name))
     } else {
@@ -200,6 +203,13 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         let rows = parse_missions_csv(&text, &path.display().to_string()).map_err(Failure::runtime)?;
         rows_of[point] = Some(rows);
         kept.push(point);
+        bar.line(&format!(
+            "{}: point {}/{} (x = {x}) done after {:.0} s",
+            sweep.name,
+            k + 1,
+            selected.len(),
+            started.elapsed().as_secs_f64()
+        ));
     }
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();

@@ -1,6 +1,6 @@
 //! `naps world`: sample one world, print its summary, optionally draw it.
 use super::Failure;
-use super::common::write_atomic;
+use super::common::{OutKind, check_outputs, write_atomic};
 use naps_experiment::render::world_svg;
 use naps_scenario::{Compass8, Config, Ingress, MissionSeed, World, sample_world, survey_length};
 use std::path::PathBuf;
@@ -50,9 +50,13 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         Some(path) => (Config::from_file(path).map_err(Failure::config)?, path.display().to_string()),
         None => (Config::baseline(), "baseline".to_string()),
     };
+    if let Some(out) = &args.svg {
+        check_outputs(&[("--svg", out, OutKind::File)])?;
+    }
     let seed = MissionSeed::new(args.seed, args.mission);
     let world = sample_world(&config, &seed);
-    print!("{}", summary(&world, &config, &seed, &source));
+    // Stdout after the picture is written: a failure prints nothing there.
+    let mut text = summary(&world, &config, &seed, &source);
     if let Some(out) = &args.svg {
         let title = format!(
             "GROUND TRUTH with planned path, features: {} (seed {}, mission {})",
@@ -61,8 +65,9 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
             seed.mission
         );
         write_atomic(out, world_svg(&world, &config, &title).as_bytes())?;
-        println!("svg:           {}", out.display());
+        text.push_str(&format!("svg:           {}\n", out.display()));
     }
+    print!("{text}");
     Ok(())
 }
 

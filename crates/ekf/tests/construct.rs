@@ -211,6 +211,8 @@ fn min_correlation_eigenvalue(p: &DMatrix<f64>) -> f64 {
 }
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0x1282e7), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     /// Accepted exactly when the correlation matrix has no eigenvalue below
     /// −PSD_TOLERANCE (cases within 1e-3 relative of that boundary are left
     /// out: the eigen-solver's own rounding, ~n·ε ≈ 1e-15, is far smaller,

@@ -25,6 +25,8 @@ fn mount() -> impl Strategy<Value = Pose2> {
 }
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0xca63ab), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     #[test]
     fn mounted_prediction_matches_central_differences_and_dense_s(
         sc in scenario(),

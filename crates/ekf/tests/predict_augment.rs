@@ -16,6 +16,8 @@ use proptest::prelude::*;
 use std::f64::consts::PI;
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0x6810e2), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     #[test]
     fn predict_matches_f_p_ft_plus_g_q_gt(
         sc in scenario(),

@@ -20,7 +20,7 @@ use proptest::prelude::*;
 use std::f64::consts::PI;
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 1024, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 1024, rng_seed: proptest::test_runner::RngSeed::Fixed(0x6c4206), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn update_matches_the_dense_reference_and_keeps_p_spd(

@@ -19,7 +19,7 @@ fn bits(s: &SlamState) -> (Vec<u64>, Vec<u64>) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 512, rng_seed: proptest::test_runner::RngSeed::Fixed(0xf9e1f4), failure_persistence: None, ..ProptestConfig::default() })]
 
     /// Any state, any pairings (1 to 4, so both the fixed-size and the
     /// general correction run): the same bits, the source untouched, and the

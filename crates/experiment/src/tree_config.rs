@@ -11,6 +11,39 @@ use naps_negative_info::monte_carlo::MonteCarlo;
 use naps_particle::{NegativeInfo, ParticleConfig};
 use naps_scenario::{Config, field_bounds};
 
+/// The exact `P_f` quadrature of a configuration (`negative_info.exact_tolerance`),
+/// as the tree gets it — and `naps ni`, so that both compute the same thing.
+///
+/// # Errors
+/// [`crate::ExperimentError::NegativeInfo`] for a tolerance out of range.
+pub fn exact(config: &Config) -> Result<Exact, crate::ExperimentError> {
+    Ok(Exact::new(config.negative_info.exact_tolerance)?)
+}
+
+/// The thesis' Monte Carlo `P_f` of a configuration (`negative_info.mc_points`,
+/// `mc_seed`, `ellipse_probability`), as the tree gets it.
+///
+/// # Errors
+/// [`crate::ExperimentError::NegativeInfo`] for a point count or level out of range.
+pub fn monte_carlo(config: &Config) -> Result<MonteCarlo, crate::ExperimentError> {
+    let ni = &config.negative_info;
+    Ok(MonteCarlo::new(ni.mc_points, ni.mc_seed, ni.ellipse_probability)?)
+}
+
+/// The grid heuristic's settings of a configuration (`negative_info.grid_*`,
+/// the grid over the field's bounds), as the tree gets them.
+pub fn grid_settings(config: &Config) -> GridSettings {
+    let ni = &config.negative_info;
+    let (min, max) = field_bounds(config);
+    GridSettings {
+        cell: ni.grid_cell,
+        confirm_detections: ni.grid_confirm_detections,
+        prior_scans: ni.grid_prior_scans,
+        min,
+        max,
+    }
+}
+
 /// A validated configuration with everything that is costly to build
 /// (the Monte Carlo point set, the χ² gates) built once and shared by every
 /// mission of a run.
@@ -34,20 +67,9 @@ impl Prepared {
         let sector = config.sensor.sector()?;
         let ni = &config.negative_info;
         let method = match ni.method {
-            naps_scenario::NiMethod::Exact => NiMethod::exact(Exact::new(ni.exact_tolerance)?),
-            naps_scenario::NiMethod::MonteCarlo => {
-                NiMethod::monte_carlo(MonteCarlo::new(ni.mc_points, ni.mc_seed, ni.ellipse_probability)?)
-            }
-            naps_scenario::NiMethod::Grid => {
-                let (min, max) = field_bounds(&config);
-                NiMethod::Grid(GridSettings {
-                    cell: ni.grid_cell,
-                    confirm_detections: ni.grid_confirm_detections,
-                    prior_scans: ni.grid_prior_scans,
-                    min,
-                    max,
-                })
-            }
+            naps_scenario::NiMethod::Exact => NiMethod::exact(exact(&config)?),
+            naps_scenario::NiMethod::MonteCarlo => NiMethod::monte_carlo(monte_carlo(&config)?),
+            naps_scenario::NiMethod::Grid => NiMethod::Grid(grid_settings(&config)),
         };
         let template = TreeConfig {
             scorer: Scorer::Pos,

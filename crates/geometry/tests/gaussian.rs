@@ -115,6 +115,8 @@ fn ellipse_of_a_rotated_gaussian() {
 }
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0xf1959d), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     #[test]
     fn cholesky_psd_reproduces_the_covariance(a in 0.0..10.0f64, c in 0.0..10.0f64, rho in -1.0..1.0f64) {
         let b = rho * (a * c).sqrt();
@@ -172,6 +174,8 @@ fn bhattacharyya_of_identical_gaussians_is_one() {
 }
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0xd1acdd), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     #[test]
     fn bhattacharyya_is_symmetric_and_in_unit_interval(
         d in prop::collection::vec(-3.0..3.0f64, 3),
@@ -310,6 +314,8 @@ fn small_eigenvalue_of_a_thin_covariance_is_accurate() {
 }
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0xcd108e), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     /// The principal axes reproduce the covariance: `λ₁e₁e₁ᵀ + λ₂e₂e₂ᵀ = Σ`
     /// to rounding, with `e₁` a unit vector and `λ₁ ≥ λ₂ ≥ 0`.
     #[test]
@@ -351,6 +357,8 @@ fn db_1d(dmu: f64, s1: f64, s2: f64) -> f64 {
 }
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0x7b415e), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     #[test]
     fn bhattacharyya_distance_of_equal_covariances_is_an_eighth_of_the_mahalanobis(
         d in prop::collection::vec(-30.0..30.0f64, 3),

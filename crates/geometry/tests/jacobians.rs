@@ -69,6 +69,8 @@ fn pose_of(v: &DVector<f64>) -> Pose2 {
 }
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0x30cf54), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     #[test]
     fn compose_jacobians_match_finite_differences(x in pose(), u in control()) {
         let (j1, j2) = x.compose_jacobians(&u);

@@ -28,6 +28,8 @@ fn in_wrap_range(a: f64) -> bool {
 }
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0x9ed7b7), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     #[test]
     fn identity_is_neutral(x in pose()) {
         let id = Pose2::identity();

@@ -95,6 +95,8 @@ fn sector() -> impl Strategy<Value = Sector> {
 }
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0x731e4), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     #[test]
     fn contains_agrees_with_the_atan2_reference(
         s in sector(),
@@ -167,7 +169,7 @@ fn mean_near(extent: f64) -> impl Strategy<Value = Vec2> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0xbf61e0), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn mahalanobis_to_sector_matches_brute_force(s in sector(), g in gaussian(mean_near(40.0))) {
@@ -441,7 +443,7 @@ fn distance_to(s: &Sector, p: &Vec2) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0x282eb8), failure_persistence: None, ..ProptestConfig::default() })]
 
     /// The exact ellipse test against a brute force on the boundary of
     /// Gaussians of any size and shape (standard deviations 10⁻³…20 m) around

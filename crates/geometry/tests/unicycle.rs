@@ -55,6 +55,8 @@ fn fd_columns(f: impl Fn(&[f64]) -> Pose2, at: &[f64]) -> Vec<[f64; 3]> {
 }
 
 proptest! {
+    // A fixed seed: a failure is reproducible from the log.
+    #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0x4b47ed), failure_persistence: None, ..proptest::test_runner::Config::default() })]
     #[test]
     fn jacobians_match_finite_differences(
         x in -20.0..20.0f64, y in -20.0..20.0f64, th in -3.1..3.1f64,

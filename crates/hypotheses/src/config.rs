@@ -271,3 +271,64 @@ pub struct TreeConfig {
     /// What an unmatched measurement becomes ([`Unmatched::NewFeature`] in the simulator).
     pub unmatched: Unmatched,
 }
+
+impl TreeConfig {
+    /// The tree of the thesis' baseline (Table 4.1 as the simulator runs it,
+    /// `naps config --print`): `H` = 30, `χ_B` = 0.729, `λ` = 12, 95 % gates,
+    /// minimum score −10⁴, `N_f` over a-priori matches, `D = νᵀS⁻¹ν`, a
+    /// reward per match, at most 4096 joint assignments; σ_r = 0.03 m and
+    /// σ_b = 0.125° constant; a footprint of 20 m and ±22.5°; the thesis'
+    /// Monte Carlo `P_f` (128 points, seed 20110509, 95 % ellipse) with
+    /// `v_ap` = 0.9, IIR gain 0.1, floor 10⁻⁹, on the posterior; every gated
+    /// assignment a child, an unmatched detection a new feature.
+    ///
+    /// The values are those `naps-experiment` builds from the baseline
+    /// configuration (`tree_config::Prepared`), which its tests check field
+    /// by field; change one field for a variant:
+    /// `TreeConfig { max_hypotheses: 10, ..TreeConfig::baseline(Scorer::Pos) }`.
+    ///
+    /// # Panics
+    /// Never: the constants are within every constructor's range.
+    #[must_use]
+    pub fn baseline(scorer: Scorer) -> Self {
+        let sector = Sector::new(20.0, 22.5f64.to_radians()).expect("the baseline footprint is valid");
+        let mc = MonteCarlo::new(128, 20110509, 0.95).expect("the baseline Monte Carlo settings are valid");
+        let bearing = 0.125f64.to_radians();
+        TreeConfig {
+            scorer,
+            max_hypotheses: 30,
+            bhattacharyya_threshold: 0.729,
+            match_weight: 12.0,
+            gate_probability: 0.95,
+            min_score: -1e4,
+            match_count: MatchCount::APriori,
+            measurement_noise: Mat2::new(0.03 * 0.03, 0.0, 0.0, bearing * bearing),
+            sector,
+            negative_info: NiSettings {
+                method: NiMethod::monte_carlo(mc),
+                prior_visibility: 0.9,
+                iir_gain: 0.1,
+                ellipse_probability: 0.95,
+                min_miss_probability: 1e-9,
+                evaluate_on: NiState::Posterior,
+                two_state: None,
+            },
+            distance: DistanceScale::Squared,
+            match_reward: MatchReward::PerMatch,
+            range_noise_per_metre: 0.0,
+            max_assignments: 4096,
+            children: Children::All,
+            unmatched: Unmatched::NewFeature,
+        }
+    }
+
+    /// The exact `P_f` quadrature (tolerance `tolerance`) in place of the
+    /// configured method — the reference the heuristics are measured against.
+    ///
+    /// # Errors
+    /// [`naps_negative_info::NiError`] for a tolerance out of range.
+    pub fn with_exact_ni(mut self, tolerance: f64) -> Result<Self, naps_negative_info::NiError> {
+        self.negative_info.method = NiMethod::exact(Exact::new(tolerance)?);
+        Ok(self)
+    }
+}

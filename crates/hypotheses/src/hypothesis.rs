@@ -60,7 +60,8 @@ pub struct StepAssociations {
 /// The terms of a score, kept apart [docs/MODEL.md]: `Σ D`, `Σ N_f`, `Σ C_neg`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct ScoreTerms {
-    /// `Σ D_h,t`, with `D = ½·νᵀS⁻¹ν` of the jointly matched measurements.
+    /// `Σ D_h,t`, with `D` of the jointly matched measurements scaled by
+    /// [`crate::DistanceScale`]: `νᵀS⁻¹ν` (`Squared`, the baseline) or `½·νᵀS⁻¹ν` (`HalfSquared`).
     pub mahalanobis: f64,
     /// `Σ N_f,t`, measurements matched to a-priori (or, by option, any) features.
     pub matches: u32,

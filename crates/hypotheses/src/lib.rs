@@ -56,7 +56,7 @@ pub use config::{
 };
 pub use diagnostics::{Diagnostics, StepReport};
 pub use hypothesis::{Association, FeatureInfo, FeatureOrigin, Hypothesis, ScoreTerms, StepAssociations};
-pub use tree::{ExplainError, FeatureEvidence, HypothesisTree, Scan};
+pub use tree::{ExplainError, FeatureEvidence, HypothesisTree, Pruning, Scan};
 
 /// The README's example, compiled and run as a doctest.
 #[doc = include_str!("../README.md")]

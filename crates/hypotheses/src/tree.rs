@@ -1,12 +1,14 @@
 //! The step of the tree: predict, branch, score, prune, materialise.
 
 mod bounds;
+mod counterfactual;
 mod explain;
 mod kbest;
 mod lazy;
 mod ni;
 mod prune;
 
+pub use counterfactual::Pruning;
 pub use explain::{ExplainError, FeatureEvidence};
 
 use crate::TreeError;

@@ -3,8 +3,8 @@
 //! (`src/tree/lazy.rs`) gives the very tree of one that computes every
 //! child's term first — the same hypotheses in the same order, the same
 //! scores to the last bit, the same step reports and counters — over many
-//! random missions with fixed seeds, under NAPS and UMS, for the exact, Monte
-//! Carlo and a misbehaving custom method, the IIR and two-state visibility,
+//! random missions with fixed seeds, under NAPS, UMS and POS, for the exact,
+//! Monte Carlo, grid and a misbehaving custom method, the IIR and two-state visibility,
 //! prior and posterior evaluation, swept footprints, small caps and minimum
 //! scores the children straddle.
 #![allow(clippy::unwrap_used)]
@@ -13,7 +13,8 @@ mod common;
 use common::{diag3, iso, noise};
 use naps_geometry::{Footprint, Gaussian2, Pose2, RangeBearing, Sector, Vec2};
 use naps_hypotheses::{
-    Children, HypothesisTree, NiMethod, NiState, Scan, Scorer, StepReport, TreeConfig, TreeError, Unmatched,
+    Children, GridSettings, HypothesisTree, NiMethod, NiState, Scan, Scorer, StepReport, TreeConfig, TreeError,
+    Unmatched,
 };
 use naps_negative_info::exact::Exact;
 use naps_negative_info::monte_carlo::MonteCarlo;
@@ -84,12 +85,29 @@ impl FootprintProbability for Probe {
     }
 }
 
-/// One random configuration; `probe` the custom method when drawn.
-fn random_config(rng: &mut Rng, probe: &Arc<Probe>) -> TreeConfig {
-    let scorer = rng.pick(&[Scorer::Naps, Scorer::Ums]);
-    let method = match rng.next() % 4 {
+/// The grid heuristic over the missions' field (features at x in [2, 30], |y| ≤ 6).
+fn grid() -> NiMethod {
+    NiMethod::Grid(GridSettings {
+        cell: 0.5,
+        confirm_detections: 1,
+        prior_scans: 10.0,
+        min: Vec2::new(-40.0, -40.0),
+        max: Vec2::new(60.0, 40.0),
+    })
+}
+
+/// One random configuration; `probe` the custom method when drawn; with
+/// `grid`, always the grid method (which must stay eager: its term can be
+/// positive, so no lower bound of the per-scan kind holds for it).
+fn random_config(rng: &mut Rng, probe: &Arc<Probe>, grid_only: bool) -> TreeConfig {
+    // POS too: it ranks without C_neg, so nothing may be deferred for it.
+    let scorer = rng.pick(&[Scorer::Naps, Scorer::Ums, Scorer::Naps, Scorer::Ums, Scorer::Pos]);
+    let draw = rng.next() % 5;
+    let method = match draw {
+        _ if grid_only => grid(),
         0 => NiMethod::exact(Exact::new(1e-9).unwrap()),
         1 => NiMethod::PerScan(probe.clone()),
+        2 => grid(),
         _ => NiMethod::monte_carlo(MonteCarlo::new(128, 20110509, 0.95).unwrap()),
     };
     let mut c = common::config(scorer, method, noise());
@@ -132,14 +150,14 @@ fn snapshot(tree: &HypothesisTree, report: &Result<StepReport, TreeError>) -> St
 }
 
 /// Flies one random mission with both trees; returns the swept-probability calls (lazy, eager).
-fn mission(seed: u64) -> (usize, usize) {
+fn mission(seed: u64, grid_only: bool) -> (usize, usize) {
     let mut rng = Rng(seed);
     let probe = Arc::new(Probe {
         inner: MonteCarlo::new(128, 20110509, 0.95).unwrap(),
         wild: rng.next().is_multiple_of(2),
         calls: AtomicUsize::new(0),
     });
-    let config = random_config(&mut rng, &probe);
+    let config = random_config(&mut rng, &probe, grid_only);
     // A field of features ahead; the map holds most of them, a little off.
     let n = 4 + (rng.next() % 10) as usize;
     let truth: Vec<Vec2> = (0..n).map(|_| Vec2::new(rng.range(2.0, 30.0), rng.range(-6.0, 6.0))).collect();
@@ -195,11 +213,22 @@ fn mission(seed: u64) -> (usize, usize) {
 fn lazy_negative_information_gives_the_eager_tree() {
     let (mut lazy, mut eager) = (0, 0);
     for seed in 0..300u64 {
-        let (l, e) = mission(0x1A2_7000 + seed);
+        let (l, e) = mission(0x1A2_7000 + seed, false);
         assert!(l <= e, "seed {seed}: the lazy tree asked the method more often ({l} > {e})");
         lazy += l;
         eager += e;
     }
     // Not vacuous: the lazy tree did skip some children's terms.
     assert!(lazy < eager, "no NI term was skipped ({lazy} of {eager} calls)");
+}
+
+#[test]
+fn the_grid_method_stays_eager_and_gives_the_same_tree() {
+    // The mutation that let the grid method be lazy (`src/tree/lazy.rs`:
+    // `PerScan(_) | Grid(_)`) survived every test of the crate; a positive
+    // grid term above the per-scan "upper bound" reorders the children.
+    for seed in 0..150u64 {
+        let (l, e) = mission(0x1A2_7000 + seed, true);
+        assert_eq!((l, e), (0, 0), "seed {seed}: the grid method asks no per-scan probability");
+    }
 }

@@ -449,3 +449,88 @@ fn the_minimum_score_keeps_exactly_the_best_child() {
         assert_eq!(history(pruned.ml()), history(twin.ml()), "{scorer}");
     }
 }
+
+/// `χ_B = 1`, the "no Bhattacharyya pruning" setting: two children with
+/// bit-identical robot posteriors (twin a-priori features at one place, one
+/// detection of them) have BC = 1 exactly, and "BC > χ_B merges" keeps both.
+/// A `>=` in the comparison would merge them.
+#[test]
+fn chi_b_one_keeps_children_whose_poses_are_identical() {
+    let mut cfg = common::config(Scorer::Pos, exact(), common::noise());
+    cfg.bhattacharyya_threshold = 1.0;
+    let prior = [iso(10.0, 1.0, 0.3), iso(10.0, 1.0, 0.3)];
+    let robot_cov = diag3(0.5, 0.5, 0.01);
+    let q = diag3(1e-3, 1e-3, 1e-5);
+    let scan = Scan::new(vec![observe(&Pose2::identity(), &Vec2::new(10.05, 1.0))]);
+    let mut tree = HypothesisTree::new(cfg.clone(), Pose2::identity(), &robot_cov, &prior).unwrap();
+    // The construction: the two matches' posteriors are the same bits, BC = 1.
+    let children = reference_children(&cfg, tree.hypotheses(), &Pose2::identity(), &q, &scan);
+    let get = |f: usize| children.iter().find(|c| c.assignment == [Some(f)]).unwrap();
+    let (a, b) = (get(0), get(1));
+    assert_eq!((a.robot, a.cov, a.rank), (b.robot, b.cov, b.rank), "twins");
+    assert_eq!(bhattacharyya_coefficient_pose(&a.robot, &a.cov, &b.robot, &b.cov).unwrap(), 1.0);
+    let (_, expected) = step_against_reference(&mut tree, &Pose2::identity(), &q, &scan);
+    assert_eq!(expected.bhattacharyya, 0);
+    for f in 0..2 {
+        assert!(
+            tree.hypotheses().iter().any(|h| h.associations_at(1).unwrap() == [Association::Matched(f)]),
+            "the match to twin {f} survives at χ_B = 1"
+        );
+    }
+}
+
+/// The brute force where the shortcut's bound is an equality, at a
+/// threshold just below a pair's coefficient. One to three a-priori features
+/// on the robot's axis (diagonal covariances) and two detections straight
+/// ahead: the pairs of single matches have bit-identical posterior
+/// covariances and differ in x only, so `BC = exp(−⅛·Δ_x²/Σ_xx)` meets the
+/// position bound with equality. `χ_B` is then drawn just below one such
+/// pair's coefficient (by a relative 1e-12 … 1e-3): the pair must be merged,
+/// exactly as the brute force (full coefficients) says. A shortcut cut-off
+/// tighter than `8·ln(1/χ_B)` by less than 0.1 % keeps it; the random trees
+/// above never come that close.
+#[test]
+fn pruning_matches_the_brute_force_where_the_shortcut_bound_is_tight() {
+    let strategy = (
+        proptest::collection::vec((6.0..16.0f64, 0.2..0.8f64), 1..=3),
+        (0usize..3, -0.3..0.3f64, 0.05..1.2f64),
+        (0.3..2.0f64, 0.3..2.0f64, 0.01..0.1f64),
+        (2usize..=8, -12.0..-3.0f64, 0usize..64, 0.0..1.0f64),
+    );
+    let mut runner = TestRunner::new(fixed(256, 0xB0A7E));
+    let (tight, merged) = (std::cell::Cell::new(0usize), std::cell::Cell::new(0usize));
+    runner
+        .run(&strategy, |(fs, (k, dr, delta), (sx, sy, st), (h, log_eps, pick, min_score))| {
+            let prior: Vec<Gaussian2> = fs.iter().map(|&(x, s)| iso(x, 0.0, s)).collect();
+            let r = prior[k % prior.len()].mean[0] + dr;
+            let scan = Scan::new(vec![RangeBearing::new(r, 0.0), RangeBearing::new(r + delta, 0.0)]);
+            let robot_cov = diag3(sx, sy, st);
+            let mut cfg = common::config(Scorer::Pos, exact(), common::noise());
+            cfg.max_hypotheses = h;
+            cfg.min_score = -1e4 * min_score;
+            let tree = HypothesisTree::new(cfg.clone(), Pose2::identity(), &robot_cov, &prior).unwrap();
+            let children = reference_children(&cfg, tree.hypotheses(), &Pose2::identity(), &Mat3::zeros(), &scan);
+            // The pairs of equal covariance whose coefficient is a usable threshold.
+            let mut pairs = Vec::new();
+            for (i, a) in children.iter().enumerate() {
+                for b in &children[..i] {
+                    let bc = bhattacharyya_coefficient_pose(&a.robot, &a.cov, &b.robot, &b.cov).unwrap();
+                    if a.cov == b.cov && a.rank != b.rank && bc > 0.05 && bc < 0.999 {
+                        pairs.push(bc);
+                    }
+                }
+            }
+            if pairs.is_empty() {
+                return Ok(());
+            }
+            tight.set(tight.get() + 1);
+            cfg.bhattacharyya_threshold = pairs[pick % pairs.len()] * (1.0 - 10f64.powf(log_eps));
+            let mut tree = HypothesisTree::new(cfg.clone(), Pose2::identity(), &robot_cov, &prior).unwrap();
+            let (_, expected) = step_against_reference(&mut tree, &Pose2::identity(), &Mat3::zeros(), &scan);
+            merged.set(merged.get() + usize::from(expected.bhattacharyya > 0));
+            Ok(())
+        })
+        .unwrap();
+    println!("{} cases at a tight pair, {} with a Bhattacharyya merge", tight.get(), merged.get());
+    assert!(tight.get() > 100 && merged.get() > 50, "the cases reach the cut-off");
+}

@@ -120,7 +120,7 @@ fn brute_force_children(state: &SlamState, scan: &Scan) -> usize {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 48, rng_seed: proptest::test_runner::RngSeed::Fixed(0x51ffd3), failure_persistence: None, ..ProptestConfig::default() })]
 
     /// The tree's children are exactly the gated joint assignments.
     #[test]

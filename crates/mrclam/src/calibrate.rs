@@ -215,6 +215,15 @@ pub fn calibrate(dataset: &Dataset, options: &CalibrateOptions) -> Result<Sensor
     let (mut bearings, mut ranges) = (Vec::new(), Vec::new());
     let mut odometry = OdometryAccumulator::default();
     for &id in &ids {
+        // An empty measurement file has no camera clock: its period would be
+        // inf and every noise 0, a profile that calibrates nothing.
+        if dataset.robot(id).is_some_and(|log| log.measurements.is_empty()) {
+            return Err(invalid(
+                &format!("Robot{id}_Measurement.dat: records"),
+                0,
+                "a calibrated robot needs camera measurements (is the file empty?)",
+            ));
+        }
         let (input, labels) = split(dataset, id, &options.frames)?;
         let log = dataset.robot(id).ok_or_else(|| invalid("robot", id, "not in the dataset"))?;
         odometry.add_robot(&input, &log.groundtruth, gap, options.odometry_window);

@@ -152,9 +152,26 @@ impl Dataset {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "mrclam".into());
-        let barcodes = parse_barcodes(&read_text(&dir.join("Barcodes.dat"))?, "Barcodes.dat")?;
+        match std::fs::metadata(dir) {
+            Ok(m) if m.is_dir() => {}
+            Ok(_) => {
+                return Err(MrclamError::Missing {
+                    file: dir.to_path_buf(),
+                    why: "not a directory: a dataset is one".into(),
+                });
+            }
+            Err(e) => {
+                return Err(MrclamError::Missing {
+                    file: dir.to_path_buf(),
+                    why: format!("the dataset directory: {e}"),
+                });
+            }
+        }
+        // Messages name each file with its directory (`DIR/Robot1_Odometry.dat:100: …`).
+        let named = |n: &str| dir.join(n).display().to_string();
+        let barcodes = parse_barcodes(&read_text(&dir.join("Barcodes.dat"))?, &named("Barcodes.dat"))?;
         let landmarks =
-            parse_landmarks(&read_text(&dir.join("Landmark_Groundtruth.dat"))?, "Landmark_Groundtruth.dat")?;
+            parse_landmarks(&read_text(&dir.join("Landmark_Groundtruth.dat"))?, &named("Landmark_Groundtruth.dat"))?;
         let ids = robot_ids(dir)?;
         if ids.is_empty() {
             return Err(MrclamError::Missing {
@@ -165,8 +182,9 @@ impl Dataset {
         let mut robots = Vec::with_capacity(ids.len());
         for id in ids {
             let file = |kind: &str| -> (PathBuf, String) {
-                let n = format!("Robot{id}_{kind}.dat");
-                (dir.join(&n), n)
+                let p = dir.join(format!("Robot{id}_{kind}.dat"));
+                let n = p.display().to_string();
+                (p, n)
             };
             let (p, n) = file("Groundtruth");
             let (gt, r_gt) = parse_groundtruth(&read_text(&p)?, &n)?;

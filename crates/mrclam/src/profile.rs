@@ -450,6 +450,23 @@ impl SensorProfile {
                 reason: format!("detection.n and detection.detected must be {nr} x {nb} (from the edges)"),
             });
         }
+        // A degenerate calibration (an empty measurement file gave `period =
+        // inf` and σ = 0) would make every likelihood infinite.
+        for r in &p.robot {
+            // σ is measured only when the robot saw a landmark (noise.n > 0).
+            let sigmas = if r.noise.n > 0 { [r.noise.range_sigma, r.noise.bearing_sigma] } else { [1.0, 1.0] };
+            for (what, v) in [("period", r.period), ("range_sigma", sigmas[0]), ("bearing_sigma", sigmas[1])] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(MrclamError::Profile {
+                        file: file.into(),
+                        reason: format!(
+                            "robot {}: {what} = {v}: must be finite and > 0 (a calibration without measurements?)",
+                            r.id
+                        ),
+                    });
+                }
+            }
+        }
         if d.n.iter().flatten().zip(d.detected.iter().flatten()).any(|(n, k)| k > n) {
             return Err(MrclamError::Profile {
                 file: file.into(),

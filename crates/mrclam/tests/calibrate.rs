@@ -131,3 +131,69 @@ fn p_detect_applies_the_field_of_view_and_the_blind_masks() {
     assert_eq!(p.p_detect(2, 12.0, 0.0), Some(0.0));
     assert_eq!(p.p_detect(9, 2.2, 0.0), None, "no such robot");
 }
+
+/// The P_D table of a hand-built dataset, cell by cell. Robot 1 stands at
+/// the origin facing +x for 20 camera frames (period 0.25 s, given). Tube 6
+/// at (2.2, 0.05) — range 2.2006 m, bearing 0.0227 rad: the cell [2.0, 2.5) m
+/// × [0.0, 0.1) rad, (4, 8) — is detected in every frame but 3, 7 and 11;
+/// tube 7 at (2.2, 1.0) — 2.4166 m, 0.4266 rad: cell (4, 12) — in frames 0,
+/// 5, 10 and 15. Tube 8 at (3.3, 0.075) is on tube 6's line of sight, behind
+/// it (within the 0.12 m occluder radius): never an opportunity. Frames 3, 7
+/// and 11 hold no detection, are not logged, and are put back on the clock.
+/// So cell (4, 8) has n = 20, detected = 17; cell (4, 12) n = 20, detected
+/// = 4; every other cell n = 0 (tube 8's (6, 8) among them).
+#[test]
+fn the_detection_table_of_a_hand_built_dataset() {
+    use std::fmt::Write as _;
+    let (mut gt, mut odo, mut meas) = (String::new(), String::new(), String::new());
+    for k in 0..=160 {
+        let t = 999.0 + 0.05 * f64::from(k);
+        let _ = writeln!(gt, "{t:.3}\t0.0\t0.0\t0.0");
+        let _ = writeln!(odo, "{t:.3}\t0.0\t0.0");
+    }
+    let (r6, b6) = (2.2f64.hypot(0.05), 0.05f64.atan2(2.2));
+    let (r7, b7) = (2.2f64.hypot(1.0), 1.0f64.atan2(2.2));
+    for k in 0..20 {
+        let t = 1000.0 + 0.25 * f64::from(k);
+        if ![3, 7, 11].contains(&k) {
+            let _ = writeln!(meas, "{t:.3}\t63\t{r6}\t{b6}");
+        }
+        if k % 5 == 0 {
+            let _ = writeln!(meas, "{t:.3}\t81\t{r7}\t{b7}");
+        }
+    }
+    let dir = support::scratch(
+        "hand-built-pd",
+        &[
+            ("Barcodes.dat", "1 5\n6 63\n7 81\n8 18\n"),
+            (
+                "Landmark_Groundtruth.dat",
+                "6 2.2 0.05 0.0001 0.0001\n7 2.2 1.0 0.0001 0.0001\n8 3.3 0.075 0.0001 0.0001\n",
+            ),
+            ("Robot1_Groundtruth.dat", &gt),
+            ("Robot1_Odometry.dat", &odo),
+            ("Robot1_Measurement.dat", &meas),
+        ],
+    );
+    let d = Dataset::from_dir(&dir).unwrap();
+    let mut o = CalibrateOptions::default();
+    o.frames.period = Some(0.25);
+    let p = calibrate(&d, &o).unwrap();
+    let r = &p.robot[0];
+    assert_eq!((r.frames_logged, r.frames_synthesized, r.landmark_detections), (17, 3, 21));
+    let t = &p.detection;
+    let mut expected = vec![vec![(0u64, 0u64); t.bearing_edges.len() - 1]; t.range_edges.len() - 1];
+    expected[4][8] = (20, 17);
+    expected[4][12] = (20, 4);
+    for (i, row) in expected.iter().enumerate() {
+        for (j, &(n, k)) in row.iter().enumerate() {
+            assert_eq!(
+                (t.n[i][j], t.detected[i][j]),
+                (n, k),
+                "cell ({i}, {j}): {:?} m × {:?} rad",
+                &t.range_edges[i..i + 2],
+                &t.bearing_edges[j..j + 2]
+            );
+        }
+    }
+}

@@ -136,6 +136,8 @@ mod clock {
     use proptest::prelude::*;
 
     proptest! {
+        // A fixed seed: a failure is reproducible from the log.
+        #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0xdbe17a), failure_persistence: None, ..proptest::test_runner::Config::default() })]
         /// A jittered camera with random unlogged frames: the estimated period is
         /// within 1 % and the clock puts back exactly the dropped slots.
         #[test]

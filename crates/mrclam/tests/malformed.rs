@@ -35,7 +35,7 @@ fn corruption() -> impl Strategy<Value = (usize, String, &'static str)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 512, rng_seed: proptest::test_runner::RngSeed::Fixed(0x7ca13c), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn arbitrary_text_never_panics(text in "(\\PC{0,40}\n){0,8}") {

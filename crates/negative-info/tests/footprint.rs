@@ -36,7 +36,7 @@ fn phi(x: f64) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(Config { cases: 256, ..Config::default() })]
+    #![proptest_config(Config { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(0x5a061a), failure_persistence: None, ..Config::default() })]
 
     /// Every method returns a probability, never NaN, over the whole input range.
     #[test]
@@ -250,7 +250,7 @@ fn exact_matches_brute_force_polar_quadrature() {
 }
 
 proptest! {
-    #![proptest_config(Config { cases: 96, ..Config::default() })]
+    #![proptest_config(Config { cases: 96, rng_seed: proptest::test_runner::RngSeed::Fixed(0x2ec80b), failure_persistence: None, ..Config::default() })]
 
     /// (d) The tolerance is honoured: a loose result is within its tolerance
     /// of a 1e-12 result (whose own error is ≤ 1e-12).

@@ -19,7 +19,7 @@ fn explicit_sum(s: u32, v: f64, n_d: u32) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 512, rng_seed: proptest::test_runner::RngSeed::Fixed(0xc62b2c), failure_persistence: None, ..ProptestConfig::default() })]
 
     /// With n_d = 1, P(not confirmed) = (1 − v)^ŝ for real ŝ, and its log is ŝ·ln(1 − v).
     /// Tolerances: both sides are one `exp`/`ln_1p` from the same product, so 1e-12 relative.
@@ -326,7 +326,7 @@ fn scanned_grid() -> impl Strategy<Value = ScanGrid> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 512, rng_seed: proptest::test_runner::RngSeed::Fixed(0x12c774), failure_persistence: None, ..ProptestConfig::default() })]
 
     /// The one-extra-scan query equals cloning, scanning and querying, to the
     /// last bit: both visit the same cells in the same order with the same

@@ -9,7 +9,7 @@ use naps_negative_info::monte_carlo::MonteCarlo;
 use proptest::prelude::*;
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 2000, rng_seed: proptest::test_runner::RngSeed::Fixed(0x22a924), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn probability_equals_the_plain_count(

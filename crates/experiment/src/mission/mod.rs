@@ -45,7 +45,7 @@ mod navigator;
 pub(crate) use navigator::{Navigator, StepFailure};
 mod particles;
 
-pub use live::{Evidence, FeatureEstimate, LiveHypothesis, LiveStep, LiveTrace, fly_live};
+pub use live::{Evidence, FeatureEstimate, LiveHypothesis, LiveStep, LiveTrace, LostBy, TrueLost, fly_live};
 pub use particles::ParticleDiagnostics;
 
 use crate::estimator::Estimator;

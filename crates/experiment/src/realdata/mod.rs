@@ -255,6 +255,15 @@ impl RealDataOptions {
         if self.seeds == 0 {
             return bad("seeds", 0.0, "must be at least 1");
         }
+        // [choice] a bound, so that a mistyped count is refused rather than
+        // flown for ever (a run per segment and seed; 10⁶ is years of CPU).
+        if self.seeds > 1_000_000 {
+            return Err(RealDataError::Invalid {
+                what: "seeds",
+                value: self.seeds.to_string(),
+                rule: "must be at most 1000000",
+            });
+        }
         if !(self.map_sigma.is_finite() && self.map_sigma > 0.0) {
             return bad("map_sigma", self.map_sigma, "must be finite and > 0");
         }

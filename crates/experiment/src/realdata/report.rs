@@ -158,6 +158,18 @@ const PAIRS: [(RealEstimator, RealEstimator); 6] = [
     (RealEstimator::Pos, RealEstimator::Nn),
 ];
 
+/// The columns of [`Report::table`], under it (docs/REALDATA.md defines them in full).
+pub const LEGEND: &str = "\
+prec%: tube precision of the final ML history (right tube / detections matched to any map feature);
+recall%: right matches / reliable tube detections whose tube is mapped; cluster%: matched to the right
+cluster; online%: tube precision of the ML at each frame; clutter%: robot detections matched to a map
+feature; success%: end pose within 0.30 m and 0.15 rad of known's and final precision >= 0.9 (Wilson
+95%); succGT%: end pose within 0.30 m of the truth; ATE m: median position RMSE against the truth from
+20 s after the start; ATE/kn, p90: median and 90th percentile of its ratio to known's on the same run.
+— : undefined (success% and ATE/kn need `known` flown; a rate of no cases); ∞ : no ATE (a dead
+estimator, or no ground truth 20 s after the start: a horizon <= 20 s). docs/REALDATA.md has them all.
+";
+
 impl Report {
     /// Summarises `rows` (in run order).
     pub fn new(rows: Vec<RunRow>, o: &RealDataOptions) -> Self {
@@ -311,6 +323,7 @@ impl Report {
                 num(m.ate_ratio_p90),
             );
         }
+        s.push_str(LEGEND);
         let _ = writeln!(
             s,
             "sensor ceiling (nearest tube from the true pose): tube {}%, cluster {}% of {} reliable detections",

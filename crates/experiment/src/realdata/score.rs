@@ -281,3 +281,7 @@ pub fn nearest_tube(
     }
     c
 }
+
+#[cfg(test)]
+#[path = "score_tests.rs"]
+mod tests;

@@ -246,6 +246,10 @@ pub struct ReplayData {
     /// The first step without the true association history alive (pruned,
     /// or never generated because a gate rejected a true pairing).
     pub true_lost_step: Option<u32>,
+    /// Why it was lost at that step, by which rule (a tree only; `None`
+    /// otherwise): `{"step", "by", "detail"}`, `by` one of `gated`,
+    /// `assignment_cap`, `min_score`, `bhattacharyya`, `hypothesis_cap`, `pruning`.
+    pub true_lost_why: Option<crate::mission::TrueLost>,
     /// Why no hypothesis has `evidence` (POS, the grid method, a baseline …).
     pub evidence_unavailable: Option<String>,
     /// Every step.
@@ -473,6 +477,7 @@ impl ReplayData {
             },
             maps,
             true_lost_step: trace.steps.iter().find(|s| s.true_rank.is_none()).map(|s| s.step),
+            true_lost_why: live.true_lost.clone(),
             evidence_unavailable,
             steps: trace
                 .steps

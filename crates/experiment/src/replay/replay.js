@@ -99,6 +99,11 @@
   function polyline(points) {
     return points.map((p) => X(p[0]).toFixed(3) + "," + Y(p[1]).toFixed(3)).join(" ");
   }
+  // Why the true history was lost (the tree's rule), after "lost at step K".
+  function lostWhy() {
+    const w = data.true_lost_why;
+    return w && w.step === data.true_lost_step ? `: ${w.detail}` : "";
+  }
   function featureName(f) {
     return f < nPrior ? `a-priori ${f}` : `created #${f}`;
   }
@@ -117,17 +122,50 @@
   for (const p of data.world.truth || []) points.push(p);
   for (const p of data.world.survey) points.push(p);
   points.push(data.world.nominal_start);
+  // Fit the view to everything drawn: every hypothesis' 95 % ellipse at
+  // every step (the start's among them), the true poses and detections.
   for (const s of steps) {
     if (s.true_pose) points.push(s.true_pose);
-    if (s.hyps.length) points.push(s.hyps[0].pose);
+    for (const h of s.hyps) {
+      const ex = K95 * Math.sqrt(Math.max(0, h.cov[0])), ey = K95 * Math.sqrt(Math.max(0, h.cov[2]));
+      if (Number.isFinite(ex) && Number.isFinite(ey)) points.push([h.pose[0] - ex, h.pose[1] - ey], [h.pose[0] + ex, h.pose[1] + ey]);
+    }
   }
   const xs = points.map((p) => p[0]), ys = points.map((p) => p[1]);
-  const pad = 4;
+  const pad = 2;
   const x0 = Math.min(...xs) - pad, x1 = Math.max(...xs) + pad, y0 = Math.min(...ys) - pad, y1 = Math.max(...ys) + pad;
   const span = Math.max(x1 - x0, y1 - y0);
   const unit = span / 100; // marker sizes, metres
   svg.setAttribute("viewBox", `${x0} ${-y1} ${x1 - x0} ${y1 - y0}`);
   svg.setAttribute("font-size", (1.6 * unit).toFixed(3));
+
+  // Label boxes already placed (SVG coordinates), so that no two overlap.
+  const labelBoxes = [];
+  const fontSize = 1.6 * unit;
+  function boxOf(x, y, text, anchorEnd) {
+    const w = 0.62 * fontSize * text.length;
+    const left = anchorEnd ? x - w : x;
+    return [left, y - fontSize, left + w, y + 0.25 * fontSize];
+  }
+  function overlaps(b) {
+    return labelBoxes.some((o) => b[0] < o[2] && o[0] < b[2] && b[1] < o[3] && o[1] < b[3]);
+  }
+  // A label near (x, y) at the first of a few offsets where it overlaps no other.
+  function placeLabel(x, y, text, cls, parent, temporary) {
+    const d = 1.2 * unit, v = 2.4 * unit;
+    const tries = [[d, v, false], [-d, v, true], [d, -v, false], [-d, -v, true], [d, 2 * v, false], [-d, 2 * v, true], [d, -2 * v, false]];
+    let pick = tries[0];
+    for (const t of tries) {
+      if (!overlaps(boxOf(x + t[0], y + t[1], text, t[2]))) { pick = t; break; }
+    }
+    const box = boxOf(x + pick[0], y + pick[1], text, pick[2]);
+    labelBoxes.push(box);
+    if (temporary) temporary.push(box);
+    const t = el("text", { class: cls, x: x + pick[0], y: y + pick[1] }, parent);
+    if (pick[2]) t.setAttribute("text-anchor", "end");
+    t.textContent = text;
+    return t;
+  }
 
   function drawStatic() {
     const g = $("layer-static");
@@ -137,6 +175,7 @@
       el("circle", { class: "prior-mean", cx: X(p[0]), cy: Y(p[1]), r: 0.35 * unit }, g);
       const t = el("text", { class: "label", x: X(p[0]) + 0.8 * unit, y: Y(p[1]) - 0.8 * unit }, g);
       t.textContent = String(k);
+      labelBoxes.push(boxOf(X(p[0]) + 0.8 * unit, Y(p[1]) - 0.8 * unit, String(k), false));
     });
     (data.world.truth || []).forEach((p) => el("circle", { class: "true-feature", cx: X(p[0]), cy: Y(p[1]), r: 0.5 * unit }, g));
     const target = data.world.target;
@@ -199,13 +238,15 @@
     if (h) {
       // Its map, and the features behind its C_neg, shaded by P_f.
       for (const f of h.features) ellipse(f[1], f[2], f[3], f[4], f[5], { class: "feature-est" }, ev);
+      // The step's labels are placed clear of the feature numbers and of each other.
+      const placed = [];
       for (const [f, p] of h.evidence || []) {
         const e = featureOf(h, f);
         if (!e) continue;
         ellipse(e[1], e[2], e[3], e[4], e[5], { class: "evidence", "fill-opacity": (0.12 + 0.55 * p).toFixed(3), "data-feature": f }, ev);
-        const t = el("text", { class: "evidence-label", x: X(e[1]) + 1.2 * unit, y: Y(e[2]) + 2.4 * unit }, ev);
-        t.textContent = `P=${p.toFixed(2)}`;
+        placeLabel(X(e[1]), Y(e[2]), `P_f=${p.toFixed(2)}`, "evidence-label", ev, placed);
       }
+      for (const b of placed) labelBoxes.splice(labelBoxes.indexOf(b), 1);
       // Detections as it sees them, and what it assigned each to.
       s.detections.forEach((d, j) => {
         const p = detectionAt(h.pose, d, s.sweeps);
@@ -236,7 +277,7 @@
     const drawn = s.hyps.length;
     const alive = isTree ? `${s.alive} hypotheses alive` : data.kind === "particles" ? `${s.alive} particles (the best drawn)` : "one estimate";
     const truthNote = s.true_rank !== null ? `the true history is at rank ${s.true_rank}`
-      : data.true_lost_step !== null ? `the true history was lost at step ${data.true_lost_step}` : "the true history is not alive";
+      : data.true_lost_step !== null ? `the true history was lost at step ${data.true_lost_step}${lostWhy()}` : "the true history is not alive";
     html("div", `${s.seeking ? "seeking the target" : "surveying"} · ${alive} · ${s.detections.length} detection(s) · ${truthNote}`, info);
     if (state.note) html("div", state.note, info, "note");
     // The list of hypotheses.
@@ -451,7 +492,7 @@
       const r = steps[state.k].true_rank;
       if (r !== null && r < steps[state.k].hyps.length) select(r);
       else {
-        state.note = data.true_lost_step !== null ? `the true history was lost at step ${data.true_lost_step}` : "the true history is not drawn at this step";
+        state.note = data.true_lost_step !== null ? `the true history was lost at step ${data.true_lost_step}${lostWhy()}` : "the true history is not drawn at this step";
         render();
       }
     });

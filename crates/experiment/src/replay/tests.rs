@@ -129,6 +129,29 @@ fn the_true_hypothesis_and_the_step_it_was_lost() {
     assert!(data(Estimator::Naps, ReplayOptions::default()).true_lost_step.is_some());
 }
 
+/// The page says why the tree lost the true history (the newcomer trial:
+/// "lost at step 25", no reason): at that step, by one of the tree's rules,
+/// with the numbers; a single filter or particle filter has no such rule.
+#[test]
+fn the_replay_says_why_the_true_history_was_lost() {
+    for e in [Estimator::Naps, Estimator::Pos, Estimator::Ums, Estimator::Nn, Estimator::Pf] {
+        let d = data(e, ReplayOptions::default());
+        match (d.kind, d.true_lost_step) {
+            (EstimatorKind::Tree, Some(step)) => {
+                let why = d.true_lost_why.as_ref().unwrap_or_else(|| panic!("{e}: lost at {step}, no reason"));
+                assert_eq!(why.step, step, "{e}");
+                assert!(why.detail.len() > 20, "{e}: {why:?}");
+                let json = serde_json::to_value(why).unwrap();
+                let by = json["by"].as_str().unwrap();
+                let kinds = ["gated", "assignment_cap", "min_score", "bhattacharyya", "hypothesis_cap", "pruning"];
+                assert!(kinds.contains(&by), "{e}: {by}");
+                println!("{e}: lost at step {step}: {by}: {}", why.detail);
+            }
+            _ => assert!(d.true_lost_why.is_none(), "{e}: {:?}", d.true_lost_why),
+        }
+    }
+}
+
 /// NAPS: every hypothesis has its terms, they add up to its C_neg of the
 /// step (to the rounding of the data); POS: none, and the page is told why.
 #[test]

@@ -51,19 +51,21 @@ pub fn merge(shards: &[ShardInput]) -> Result<(Sweep, u64, SweepOutputs), SweepE
     let sweep = Sweep::from_toml_str(&h0.sweep_text, &h0.figure, &h0.sweep_file)?;
     let mut rows = Vec::new();
     for s in shards {
-        let part = parse_missions_csv(&s.missions_csv, &s.origin)?;
+        // Messages about the records name the CSV that holds them, beside its header.
+        let csv = std::path::Path::new(&s.origin).with_file_name(&s.header.missions_csv).display().to_string();
+        let part = parse_missions_csv(&s.missions_csv, &csv)?;
         if part.len() as u64 != s.header.rows {
             return Err(SweepError::Merge(format!(
-                "{}: {} rows, its header says {} (truncated?)",
-                s.origin,
+                "{csv}: {} rows, its header {} says {} (truncated?)",
                 part.len(),
+                s.origin,
                 s.header.rows
             )));
         }
         if let Some(r) = part.iter().find(|r| !s.header.shard.contains(r.record.mission)) {
             return Err(SweepError::Merge(format!(
-                "{}: mission {} does not belong to shard {}",
-                s.origin, r.record.mission, s.header.shard
+                "{csv}: mission {} does not belong to shard {}",
+                r.record.mission, s.header.shard
             )));
         }
         rows.extend(part);

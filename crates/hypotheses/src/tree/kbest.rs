@@ -199,6 +199,8 @@ mod tests {
     }
 
     proptest! {
+        // A fixed seed: a failure is reproducible from the log.
+        #![proptest_config(proptest::test_runner::Config { rng_seed: proptest::test_runner::RngSeed::Fixed(0x59e019), failure_persistence: None, ..proptest::test_runner::Config::default() })]
         /// The branch and bound returns exactly the brute-force top k (same
         /// ties, same order) on random candidate lists with duplicated features.
         #[test]
