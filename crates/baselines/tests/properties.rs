@@ -303,7 +303,7 @@ fn the_generators_make_hard_problems() {
 fn jcbb_rejects_a_joint_statistic_just_above_the_gate_and_accepts_it_just_below() {
     let g = naps_geometry::chi2_quantile(4, 0.95).unwrap();
     for (factor, pairs) in [(1.0 + 1e-9, 1), (1.0 - 1e-9, 2)] {
-        let (a, b) = (5.0, g * factor - 5.0);
+        let (a, b): (f64, f64) = (5.0, g * factor - 5.0);
         let h = vec![RangeBearing::new(5.0, 0.0), RangeBearing::new(10.0, 0.0)];
         let mut hph = vec![0.0; 16];
         for i in 0..4 {

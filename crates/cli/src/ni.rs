@@ -25,8 +25,9 @@ For `grid`, the footprint is recorded once on a 1 m grid and the Gaussian-weight
 of the feature is used: the term is ln P(not confirmed) = ln Σ_{k<n_d} C(ŝ,k) v^k (1−v)^(ŝ−k).
 
 Examples:
-  naps ni --mean 12,2 --cov 1.2,0.3,0.8 --range 20 --half-angle 11.25
-  naps ni --mean 19.5,3 --cov 1,0,1 --range 20 --half-angle 11.25 --method monte_carlo --json")]
+  naps ni --mean 12,2 --cov 1.2,0.3,0.8                     # the baseline's sonar and methods
+  naps ni --mean 19.5,3 --cov 1,0,1 --range 20 --method monte_carlo --json
+  naps ni --mean 12,2 --cov 1.2,0.3,0.8 --half-angle 5      # a narrower sonar")]
 #[command(allow_negative_numbers = true)]
 pub(crate) struct Args {
     /// Mean of the relative position, metres: X,Y (X forward, Y left), one

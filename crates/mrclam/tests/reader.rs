@@ -100,6 +100,10 @@ fn missing_files_are_errors_not_panics() {
     );
     let e = Dataset::from_dir(&dir).unwrap_err();
     assert!(e.to_string().contains("Robot3_Odometry.dat"), "{e}");
+    // A directory that is not there is named itself, not by its first file.
     let e = Dataset::from_dir(dir.join("nowhere")).unwrap_err();
-    assert!(e.to_string().contains("Barcodes.dat"), "{e}");
+    assert!(
+        matches!(&e, MrclamError::Missing { .. }) && e.to_string().contains("nowhere: missing (the dataset directory"),
+        "{e}"
+    );
 }
