@@ -12,7 +12,7 @@
       ellipse of the trace's pose and covariance (the tree's final hypotheses
       by rank; the ML of the step for the others), and every true detection is
       drawn where the trace says it points — computed here from the trace,
-      not from the page's data, to 1e-6 m.
+      not from the page's data, to the data's rounding (1 mm, 3 digits).
 
   check_replay.py png SHOT.png [MIN_COLOURS]
       The screenshot is a PNG with at least MIN_COLOURS (default 32)
@@ -64,22 +64,25 @@ def check_dom(dom_path, trace_path, log_path):
 
 
 K95 = math.sqrt(5.991464547107979)  # the 95 % ellipse: χ²₂(0.95)
-TOL = 1e-6  # metres (and degrees): the page and this script use the same formulas in double precision
+# The page's data is the trace rounded (crates/experiment/src/replay/mod.rs):
+# positions to 1 mm, covariance entries to 3 significant digits. So a centre
+# must be within 1 mm (+ rounding), and the covariance the drawn ellipse
+# stands for within 0.6 % of the largest entry — far below a pixel.
+CENTRE_TOL = 1.5e-3  # metres
+COV_TOL = 6e-3  # relative to the largest |entry|: 3 significant digits are within 0.5 %
+DETECTION_TOL = 3e-3  # metres: 1 mm of position and 10⁻⁴ rad of heading over up to 20 m
 
 
 def attrs_of(tag):
     return dict(re.findall(r'([\w-]+)="([^"]*)"', tag))
 
 
-def expected_ellipse(pose, cov):
-    """(cx, cy, rx, ry, deg) of the page's SVG ellipse (y is −North) for a pose and a row-major 3×3 covariance."""
-    sxx, sxy, syy = cov[0], cov[1], cov[4]
-    a = 0.5 * (sxx + syy)
-    b = math.sqrt(max(0.0, 0.25 * (sxx - syy) ** 2 + sxy * sxy))
-    rx = max(K95 * math.sqrt(max(0.0, a + b)), 1e-3)
-    ry = max(K95 * math.sqrt(max(0.0, a - b)), 1e-3)
-    deg = 0.5 * math.atan2(2 * sxy, sxx - syy) * 180 / math.pi
-    return pose["x"], -pose["y"], rx, ry, deg
+def drawn_cov(rx, ry, deg):
+    """The 2×2 covariance (sxx, sxy, syy) whose 95 % ellipse the page drew (North up)."""
+    t = math.radians(deg)
+    c, s_ = math.cos(t), math.sin(t)
+    a, b = (rx / K95) ** 2, (ry / K95) ** 2
+    return (a * c * c + b * s_ * s_, (a - b) * c * s_, a * s_ * s_ + b * c * c)
 
 
 def check_geometry(dom, dom_path, trace, scorer):
@@ -97,17 +100,25 @@ def check_geometry(dom, dom_path, trace, scorer):
     if sorted(drawn) != sorted(want):
         fail(f"{dom_path}: at step {last['step']} the page drew ranks {sorted(drawn)}, the trace has {sorted(want)}")
     for rank, (pose, cov) in want.items():
-        cx, cy, rx, ry, deg = expected_ellipse(pose, cov)
         a = drawn[rank]
         rot = re.match(r"rotate\(([-\d.e+]+) ([-\d.e+]+) ([-\d.e+]+)\)", a.get("transform", ""))
-        got = (float(a["cx"]), float(a["cy"]), float(a["rx"]), float(a["ry"]), -float(rot.group(1)) if rot else float("nan"))
-        if any(not abs(g - w) <= TOL * max(1.0, abs(w)) for g, w in zip(got, (cx, cy, rx, ry, deg))):
-            fail(f"{dom_path}: step {last['step']}, rank {rank}: drawn (cx, cy, rx, ry, deg) = {got}, "
-                 f"the trace's 95 % ellipse is {(cx, cy, rx, ry, deg)}")
+        if not rot:
+            fail(f"{dom_path}: step {last['step']}, rank {rank}: no rotation in {a}")
+        centre = (float(a["cx"]), -float(a["cy"]))
+        got = drawn_cov(float(a["rx"]), float(a["ry"]), -float(rot.group(1)))
+        want_cov = (cov[0], cov[1], cov[4])
+        scale = max(abs(x) for x in want_cov)
+        # An axis below the page's 1 mm floor is drawn at the floor.
+        floor = (1e-3 / K95) ** 2
+        if math.dist(centre, (pose["x"], pose["y"])) > CENTRE_TOL or any(
+            abs(g - w) > COV_TOL * scale + floor for g, w in zip(got, want_cov)
+        ):
+            fail(f"{dom_path}: step {last['step']}, rank {rank}: drawn at {centre} with covariance {got}, "
+                 f"the trace has {(pose['x'], pose['y'])} and {want_cov}")
     circles = [attrs_of(t) for t in re.findall(r'<circle class="detection-true"([^>]*)>', dom)]
     points = [(float(c["cx"]), -float(c["cy"])) for c in circles]
     wanted = [tuple(d["world"]) for d in last["detections"]]
-    if len(points) != len(wanted) or any(math.dist(p, w) > TOL * max(1.0, math.hypot(*w)) for p, w in zip(points, wanted)):
+    if len(points) != len(wanted) or any(math.dist(p, w) > DETECTION_TOL for p, w in zip(points, wanted)):
         fail(f"{dom_path}: step {last['step']}: true detections drawn at {points}, the trace has them at {wanted}")
     return f"step {last['step']}: {len(want)} ellipse(s) and {len(wanted)} detection(s) where the trace puts them"
 
