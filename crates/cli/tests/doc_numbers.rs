@@ -5,7 +5,7 @@
 //! code uses), the distance `D` (the baseline's `estimator.distance`), the
 //! assignment cap (what a baseline run counts). Each of these was stale once
 //! (the newcomer trial's D11, D15, D15b, D18, D19, D20, D21, D25).
-#![allow(clippy::unwrap_used)]
+#![allow(clippy::unwrap_used, clippy::panic)]
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};

@@ -146,7 +146,7 @@ fn why_lost(before: &HypothesisTree, s: &FlightStep, truth: &super::navigator::T
     let Some(all) = run(none) else { return lost(LostBy::Pruning, "the unpruned step failed".into()) };
     let Some(r) = find(&all) else {
         let wider = run(Pruning::none(p.max_assignments.saturating_mul(64)));
-        if wider.as_ref().and_then(|t| find(t)).is_some() {
+        if wider.as_ref().and_then(&find).is_some() {
             return lost(
                 LostBy::AssignmentCap,
                 format!("its child was never made: the enumeration stopped at {} joint assignments", p.max_assignments),
@@ -156,7 +156,7 @@ fn why_lost(before: &HypothesisTree, s: &FlightStep, truth: &super::navigator::T
     };
     let child = &all.hypotheses()[r];
     let with_min = Pruning { min_score: p.min_score, ..none };
-    if run(with_min).as_ref().and_then(|t| find(t)).is_none() {
+    if run(with_min).as_ref().and_then(&find).is_none() {
         return lost(
             LostBy::MinScore,
             format!("its child scored {:.3}, below the minimum score {}", child.rank_score(), p.min_score),
