@@ -8,6 +8,13 @@
       filter draw one estimate); the browser's console stayed empty (no
       message, no uncaught exception); with the active plan, it drew every
       candidate leg of every planner decision in the trace (and none without).
+      And the geometry of the step the page
+      shows (opened at #selftest&step=LAST, the trace's last step): every
+      drawn hypothesis ellipse has the centre, axes and rotation of the 95 %
+      ellipse of the trace's pose and covariance (the tree's final hypotheses
+      by rank; the ML of the step for the others), and every true detection is
+      drawn where the trace says it points — computed here from the trace,
+      not from the page's data, to the data's rounding (1 mm, 3 digits).
 
   check_replay.py png SHOT.png [MIN_COLOURS]
       The screenshot is a PNG with at least MIN_COLOURS (default 32)
@@ -16,6 +23,7 @@
 Each prints one line, "ok …" or "FAIL …", and exits 1 on failure.
 """
 import json
+import math
 import re
 import struct
 import sys
@@ -61,7 +69,68 @@ def check_dom(dom_path, trace_path, log_path):
     if bad:
         fail(f"{log_path}: the browser's console was not empty:\n  " + "\n  ".join(bad[:5]))
     plan = f", {want_plan[0]} planner decisions" if plans else ""
-    print(f"ok    {scorer}: {verdict[0].strip()}; drawn per step = trace's ({len(want)} steps{plan})")
+    drawn_ok = check_geometry(dom, dom_path, trace, scorer)
+    print(f"ok    {scorer}: {verdict[0].strip()}; drawn per step = trace's ({len(want)} steps{plan}); {drawn_ok}")
+
+
+K95 = math.sqrt(5.991464547107979)  # the 95 % ellipse: χ²₂(0.95)
+# The page's data is the trace rounded (crates/experiment/src/replay/mod.rs):
+# positions to 1 mm, covariance entries to 3 significant digits. So a centre
+# must be within 1 mm (+ rounding), and the covariance the drawn ellipse
+# stands for within 0.6 % of the largest entry — far below a pixel.
+CENTRE_TOL = 1.5e-3  # metres
+COV_TOL = 6e-3  # relative to the largest |entry|: 3 significant digits are within 0.5 %
+DETECTION_TOL = 3e-3  # metres: 1 mm of position and 10⁻⁴ rad of heading over up to 20 m
+
+
+def attrs_of(tag):
+    return dict(re.findall(r'([\w-]+)="([^"]*)"', tag))
+
+
+def drawn_cov(rx, ry, deg):
+    """The 2×2 covariance (sxx, sxy, syy) whose 95 % ellipse the page drew (North up)."""
+    t = math.radians(deg)
+    c, s_ = math.cos(t), math.sin(t)
+    a, b = (rx / K95) ** 2, (ry / K95) ** 2
+    return (a * c * c + b * s_ * s_, (a - b) * c * s_, a * s_ * s_ + b * c * c)
+
+
+def check_geometry(dom, dom_path, trace, scorer):
+    last = trace["steps"][-1]
+    layer = re.search(r'<g id="layer-hyps"[^>]*>(.*?)</g>\s*<g id="layer-detections"', dom, re.S)
+    if not layer:
+        fail(f"{dom_path}: no hypothesis layer")
+    drawn = {}
+    for m in re.finditer(r'<g class="hyp[^"]*" data-rank="(\d+)">\s*<ellipse([^>]*)>', layer.group(1)):
+        drawn[int(m.group(1))] = attrs_of(m.group(2))
+    if scorer in TREE:
+        want = {h["rank"]: (h["pose"], h["cov"]) for h in trace["final_hypotheses"]}
+    else:
+        want = {0: (last["ml_pose"], last["ml_cov"])}
+    if sorted(drawn) != sorted(want):
+        fail(f"{dom_path}: at step {last['step']} the page drew ranks {sorted(drawn)}, the trace has {sorted(want)}")
+    for rank, (pose, cov) in want.items():
+        a = drawn[rank]
+        rot = re.match(r"rotate\(([-\d.e+]+) ([-\d.e+]+) ([-\d.e+]+)\)", a.get("transform", ""))
+        if not rot:
+            fail(f"{dom_path}: step {last['step']}, rank {rank}: no rotation in {a}")
+        centre = (float(a["cx"]), -float(a["cy"]))
+        got = drawn_cov(float(a["rx"]), float(a["ry"]), -float(rot.group(1)))
+        want_cov = (cov[0], cov[1], cov[4])
+        scale = max(abs(x) for x in want_cov)
+        # An axis below the page's 1 mm floor is drawn at the floor.
+        floor = (1e-3 / K95) ** 2
+        if math.dist(centre, (pose["x"], pose["y"])) > CENTRE_TOL or any(
+            abs(g - w) > COV_TOL * scale + floor for g, w in zip(got, want_cov)
+        ):
+            fail(f"{dom_path}: step {last['step']}, rank {rank}: drawn at {centre} with covariance {got}, "
+                 f"the trace has {(pose['x'], pose['y'])} and {want_cov}")
+    circles = [attrs_of(t) for t in re.findall(r'<circle class="detection-true"([^>]*)>', dom)]
+    points = [(float(c["cx"]), -float(c["cy"])) for c in circles]
+    wanted = [tuple(d["world"]) for d in last["detections"]]
+    if len(points) != len(wanted) or any(math.dist(p, w) > DETECTION_TOL for p, w in zip(points, wanted)):
+        fail(f"{dom_path}: step {last['step']}: true detections drawn at {points}, the trace has them at {wanted}")
+    return f"step {last['step']}: {len(want)} ellipse(s) and {len(wanted)} detection(s) where the trace puts them"
 
 
 def png_pixels(path):

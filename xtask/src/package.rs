@@ -38,8 +38,7 @@ naps-geometry, naps-ekf, naps-negative-info, naps-scenario, naps-mrclam, naps-hy
 naps-baselines, naps-particle, naps-experiment, naps-plot, naps-sweep, naps-realdata, naps and
 naps-cli in dependency order (naps-devsupport, the benchmarks' support, is never published), each against the others' just-packaged `.crate` files; the packages are left in
 TARGET/package-verify/package. Verification builds each of them from its `.crate` alone, in
-TARGET/package-verify (about 5 minutes on two cores the first time, 1–2 minutes after);
-`--no-verify` takes about 15 s.
+TARGET/package-verify (minutes the first time; `--no-verify` takes seconds).
 ";
 
 /// The options of `cargo xtask package`.

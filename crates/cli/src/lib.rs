@@ -36,6 +36,11 @@ mod world;
 // Defined in common.rs; re-exported so that every subcommand's `super::Failure` still names it.
 pub(crate) use common::Failure;
 
+/// The README (its code blocks are shell commands: nothing to compile).
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 const AFTER_HELP: &str = "\
 Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error (the message names
 the field, its value and the rule), 130 interrupted by Ctrl-C or SIGTERM (`naps sweep` and
@@ -74,10 +79,10 @@ enum Command {
     Merge(merge::Args),
     /// Toggle modelling choices one at a time and measure what each moves (paired).
     Ablate(ablate::Args),
-    /// Where NI pays: regime maps, the compute-matched front and why missions fail, from sweeps' records.
-    Regime(regime::Args),
     /// Real data: read a UTIAS MRCLAM dataset and calibrate its camera against the ground truth.
     Mrclam(mrclam::Args),
+    /// Where NI pays: regime maps, the compute-matched front and why missions fail, from sweeps' records.
+    Regime(regime::Args),
 }
 
 /// The binary's `clap::Command`: every subcommand, flag and help text

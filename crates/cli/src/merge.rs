@@ -1,7 +1,6 @@
 //! `naps merge`: combine the shards of sweeps into the outputs of one run.
 
-use super::common::Failure;
-use super::common::guard_output;
+use super::common::{Failure, OutKind, check_outputs, guard_output};
 use super::sweep::print_summary;
 use naps_sweep::{Shard, ShardHeader, ShardInput, SweepDir, is_shard_header, merge};
 use std::collections::BTreeMap;
@@ -42,6 +41,7 @@ fn read(path: &Path) -> Result<String, Failure> {
 }
 
 pub(crate) fn run(args: Args) -> Result<(), Failure> {
+    check_outputs(&[("--out", &args.out, OutKind::Dir)])?;
     let mut dirs: Vec<PathBuf> = Vec::new();
     for d in &args.dirs {
         let canonical = d.canonicalize().map_err(|e| Failure::config(format!("'{}': {e}", d.display())))?;
@@ -82,12 +82,17 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
             dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
         )));
     }
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| Failure::runtime(format!("cannot create '{}': {e}", args.out.display())))?;
+    // Every merge and guard first: a failed merge creates no directory and writes nothing.
+    let mut merged = Vec::with_capacity(groups.len());
     for (figure, shards) in &groups {
         let (sweep, n, outputs) = merge(shards).map_err(Failure::config)?;
         let dir = SweepDir::named(&args.out, figure, Shard::WHOLE);
         guard_output(&dir.manifest(), &sweep, n, args.force)?;
+        merged.push((figure, shards, sweep, n, outputs, dir));
+    }
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| Failure::runtime(format!("cannot create '{}': {e}", args.out.display())))?;
+    for (figure, shards, sweep, n, outputs, dir) in merged {
         dir.write_outputs(&outputs).map_err(Failure::runtime)?;
         let mut tags: Vec<String> = shards.iter().map(|s| s.header.shard.to_string()).collect();
         tags.sort();

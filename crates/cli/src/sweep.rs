@@ -1,8 +1,6 @@
 //! `naps sweep`: one thesis figure — a parameter sweep of paired missions.
 
-use super::common::Failure;
-use super::common::{guard_output, interrupt_flag, progress_bar};
-use indicatif::ProgressBar;
+use super::common::{Failure, OutKind, check_outputs, guard_output, interrupt_flag, progress_bar};
 use naps_sweep::{Finished, FlightCache, PointSummary, Progress, RunRequest, Shard, Sweep, SweepDir, SweepError};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -60,7 +58,7 @@ pub(crate) struct Args {
     /// Missions per point and series (default: the file's n, the thesis' n).
     #[arg(long, short = 'n', value_name = "N", conflicts_with = "quick")]
     missions: Option<u64>,
-    /// Use the file's quick n (seconds per figure; about 40 s for all of them).
+    /// Use the file's quick n (seconds per figure).
     #[arg(long)]
     quick: bool,
     /// Fly only shard K of N: the missions i with i % N == K, at every point.
@@ -92,9 +90,7 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         (None, true) => sweep.quick_n,
         (None, false) => sweep.n,
     };
-    if n == 0 {
-        return Err(Failure::config("--missions = 0: must be >= 1"));
-    }
+    super::run::check_missions(n, 0)?;
     let shard = args.shard.unwrap_or(Shard::WHOLE);
     let all = sweep.points.len();
     let selected: Vec<usize> = match &args.points {
@@ -128,6 +124,11 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
         println!("missions {flights}");
         return Ok(());
     }
+    let mut outputs = vec![("--out", args.out.as_path(), OutKind::Dir)];
+    if let Some(cache) = &args.flight_cache {
+        outputs.push(("--flight-cache", cache.as_path(), OutKind::Dir));
+    }
+    check_outputs(&outputs)?;
     let dir = SweepDir::new(&args.out, &sweep, shard);
     guard_output(&dir.manifest(), &sweep, n, args.force)?;
     let stop = interrupt_flag();
@@ -190,7 +191,7 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
 
 /// The progress bar of a sweep, told by the library's resumable run.
 struct Bar<'a> {
-    bar: ProgressBar,
+    bar: super::common::Progress,
     sweep: &'a Sweep,
     /// Points selected.
     of: usize,
@@ -201,7 +202,10 @@ struct Bar<'a> {
 impl Progress for Bar<'_> {
     fn point(&self, k: usize, point: usize) {
         let x = &self.sweep.points[point].x;
-        self.bar.set_message(format!("{} point {}/{} (x = {x})", self.sweep.name, k + 1, self.of));
+        let msg = format!("{} point {}/{} (x = {x})", self.sweep.name, k + 1, self.of);
+        // A log (stderr not a terminal) gets one line per point.
+        self.bar.line(&format!("{msg} started"));
+        self.bar.set_message(msg);
     }
     fn resumed(&self, _point: usize) {
         // Out of the count, so that the ETA is the remaining points'.

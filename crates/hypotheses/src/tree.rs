@@ -2,12 +2,14 @@
 
 mod bounds;
 mod branch;
+mod counterfactual;
 mod explain;
 mod kbest;
 mod lazy;
 mod ni;
 mod prune;
 
+pub use counterfactual::Pruning;
 pub use explain::{ExplainError, FeatureEvidence};
 
 use crate::TreeError;

@@ -46,7 +46,7 @@ mod navigator;
 pub use navigator::{Navigator, Single, StepFailure};
 mod particles;
 
-pub use live::{Evidence, FeatureEstimate, LiveHypothesis, LiveStep, LiveTrace, fly_live};
+pub use live::{Evidence, FeatureEstimate, LiveHypothesis, LiveStep, LiveTrace, LostBy, TrueLost, fly_live};
 pub use particles::{ParticleDiagnostics, Particles};
 
 use crate::estimator::Estimator;
