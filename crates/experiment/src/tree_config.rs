@@ -124,6 +124,10 @@ impl Prepared {
             noise,
             resample_below: e.particle_resample_below,
             negative_info,
+            proposal: match e.particle_proposal {
+                naps_scenario::ParticleProposal::Motion => naps_particle::Proposal::Motion,
+                naps_scenario::ParticleProposal::Measurement => naps_particle::Proposal::Measurement,
+            },
         })
     }
 

@@ -11,8 +11,8 @@ use naps_experiment::tree_config::Prepared;
 use naps_hypotheses::Scorer;
 use naps_scenario::{
     Approach, Config, ConfigError, Distance, EstimatorConfig, Ingress, MatchReward, MissionConfig, MissionSeed,
-    NegativeInfoConfig, NiMethod, NiState, OdometryModel, Plan, RobotConfig, SensorConfig, WorldConfig, sample_world,
-    survey_length,
+    NegativeInfoConfig, NiMethod, NiState, OdometryModel, ParticleProposal, Plan, RobotConfig, SensorConfig,
+    WorldConfig, sample_world, survey_length,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config as ProptestConfig, RngSeed};
@@ -128,10 +128,12 @@ prop_compose! {
         per_feature in any::<bool>(),
         particles in 1usize..=50,
         resample_below in 0.0f64..=1.0,
+        measurement_proposal in any::<bool>(),
     ) -> EstimatorConfig {
         EstimatorConfig { max_hypotheses: h, bhattacharyya_threshold: chi_b, match_weight: lambda,
             gate_probability: gate, min_score, count_created_matches: created,
             max_assignments: assignments, particles, particle_resample_below: resample_below,
+            particle_proposal: if measurement_proposal { ParticleProposal::Measurement } else { ParticleProposal::Motion },
             distance: if squared { Distance::Squared } else { Distance::HalfSquared },
             match_reward: if per_feature { MatchReward::PerFeature } else { MatchReward::PerMatch } }
     }

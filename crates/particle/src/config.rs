@@ -80,6 +80,30 @@ impl fmt::Debug for NegativeInfo {
     }
 }
 
+/// Where each particle's new pose is drawn from (crate docs, "the two proposals").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Proposal {
+    /// FastSLAM 1.0: the motion model `x ⊕ (u + w)`, weighted by the
+    /// likelihood of the scan at the drawn pose.
+    #[default]
+    Motion,
+    /// FastSLAM 2.0 (Montemerlo et al., IJCAI 2003): the Gaussian obtained by
+    /// conditioning the motion model on the scan's matched measurements,
+    /// linearised, one after the other; weighted by the predictive density of
+    /// the matches ([`crate::proposal`]).
+    Measurement,
+}
+
+impl Proposal {
+    /// The configuration spelling: `"motion"` or `"measurement"`.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Proposal::Motion => "motion",
+            Proposal::Measurement => "measurement",
+        }
+    }
+}
+
 /// The filter's configuration.
 #[derive(Debug, Clone)]
 pub struct ParticleConfig {
@@ -94,6 +118,8 @@ pub struct ParticleConfig {
     pub resample_below: f64,
     /// Explicit negative information or none. Default none.
     pub negative_info: NegativeInfo,
+    /// The proposal: the motion model (default) or FastSLAM 2.0's.
+    pub proposal: Proposal,
 }
 
 /// The default resampling threshold, `ESS < N/2`.
@@ -110,7 +136,15 @@ impl ParticleConfig {
             noise,
             resample_below: DEFAULT_RESAMPLE_BELOW,
             negative_info: NegativeInfo::None,
+            proposal: Proposal::Motion,
         }
+    }
+
+    /// The same configuration with the proposal `proposal`.
+    #[inline]
+    pub fn with_proposal(mut self, proposal: Proposal) -> Self {
+        self.proposal = proposal;
+        self
     }
 
     /// The same configuration with explicit negative information.

@@ -53,7 +53,7 @@ fn cholesky2(s: &Mat2) -> Option<Mat2> {
 
 /// `(M + Mᵀ)/2`.
 #[inline]
-fn symmetrise(m: &Mat2) -> Mat2 {
+pub(crate) fn symmetrise(m: &Mat2) -> Mat2 {
     let off = 0.5 * (m[(0, 1)] + m[(1, 0)]);
     Mat2::new(m[(0, 0)], off, off, m[(1, 1)])
 }
@@ -72,10 +72,32 @@ impl FeaturePrediction {
     /// `d² = νᵀ S⁻¹ ν`, through the Cholesky factor of `S`.
     #[inline]
     pub fn mahalanobis_sq(&self, z: &RangeBearing) -> f64 {
-        let nu = self.innovation(z);
+        self.mahalanobis_sq_of(&self.innovation(z))
+    }
+
+    /// `νᵀ S⁻¹ ν` of a given innovation `ν`.
+    #[inline]
+    pub fn mahalanobis_sq_of(&self, nu: &Vec2) -> f64 {
         let y0 = nu[0] / self.l[(0, 0)];
         let y1 = (nu[1] - self.l[(1, 0)] * y0) / self.l[(1, 1)];
         y0 * y0 + y1 * y1
+    }
+
+    /// `S⁻¹ = L⁻ᵀ L⁻¹` (`L⁻¹` lower triangular), symmetrised.
+    #[inline]
+    pub fn s_inverse(&self) -> Mat2 {
+        let l = self.l;
+        let li = Mat2::new(1.0 / l[(0, 0)], 0.0, -l[(1, 0)] / (l[(0, 0)] * l[(1, 1)]), 1.0 / l[(1, 1)]);
+        symmetrise(&(li.transpose() * li))
+    }
+
+    /// The same prediction with the innovation covariance `s` instead (made
+    /// exactly symmetric); `None` unless it is positive definite. The
+    /// measurement proposal gates and weighs with `S + H_x Σ H_xᵀ`.
+    pub(crate) fn with_innovation_cov(&self, s: &Mat2) -> Option<FeaturePrediction> {
+        let s = symmetrise(s);
+        let l = cholesky2(&s)?;
+        Some(FeaturePrediction { s, l, ..*self })
     }
 
     /// `ln det S`.
@@ -127,10 +149,7 @@ pub fn update(
 ) -> Result<Gaussian2, ParticleError> {
     let p = feature.cov;
     let h = prediction.h;
-    let l = prediction.l;
-    // S⁻¹ = L⁻ᵀ L⁻¹ with L⁻¹ lower triangular.
-    let li = Mat2::new(1.0 / l[(0, 0)], 0.0, -l[(1, 0)] / (l[(0, 0)] * l[(1, 1)]), 1.0 / l[(1, 1)]);
-    let s_inv = symmetrise(&(li.transpose() * li));
+    let s_inv = prediction.s_inverse();
     let k = p * h.transpose() * s_inv;
     let mean = feature.mean + k * prediction.innovation(z);
     let a = Mat2::identity() - k * h;

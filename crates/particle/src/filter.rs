@@ -2,7 +2,7 @@
 
 use crate::draw::standard_normal;
 use crate::resample::{effective_sample_size, systematic_resample};
-use crate::{NegativeInfo, ParticleConfig, ParticleError, ParticleScan, draw, feature};
+use crate::{NegativeInfo, ParticleConfig, ParticleError, ParticleScan, Proposal, draw, feature};
 use naps_geometry::{Gaussian2, Mat3, Pose2, Vec2};
 use naps_negative_info::ln_miss;
 use rand_pcg::Pcg64;
@@ -77,8 +77,22 @@ pub struct ParticleFilter {
     rng: Pcg64,
 }
 
+/// A particle after association and the updates of its matched features,
+/// before its new features and negative information ([`ParticleFilter::finish`]).
+pub(crate) struct Observed {
+    pub(crate) robot: Pose2,
+    pub(crate) features: Vec<Gaussian2>,
+    /// Per measurement, the feature matched (`None`: new).
+    pub(crate) matched: Vec<Option<usize>>,
+    /// Per feature before this step, whether a measurement took it.
+    pub(crate) taken: Vec<bool>,
+    pub(crate) log_increment: f64,
+    pub(crate) failed: bool,
+    pub(crate) matches: usize,
+}
+
 /// One particle's step, before the weights are normalised.
-struct Outcome {
+pub(crate) struct Outcome {
     particle: Particle,
     log_increment: f64,
     matches: usize,
@@ -97,7 +111,7 @@ fn check_finite(what: &'static str, values: &[f64]) -> Result<(), ParticleError>
 
 /// A lower-triangular `L` with `L Lᵀ = Σ` for a symmetric positive
 /// semi-definite `Σ` (zero pivots give zero columns).
-fn cholesky3_psd(what: &'static str, m: &Mat3) -> Result<Mat3, ParticleError> {
+pub(crate) fn cholesky3_psd(what: &'static str, m: &Mat3) -> Result<Mat3, ParticleError> {
     check_finite(what, m.as_slice())?;
     let scale = (0..3).map(|i| m[(i, i)].abs()).fold(0.0, f64::max);
     let tol = 1e-12 * scale;
@@ -242,13 +256,15 @@ impl ParticleFilter {
         let mut next = Vec::with_capacity(self.particles.len());
         let mut log_w = self.log_weights.clone();
         for (p, lw) in self.particles.iter().zip(&mut log_w) {
-            let w = [
-                sd[0] * standard_normal(&mut rng),
-                sd[1] * standard_normal(&mut rng),
-                sd[2] * standard_normal(&mut rng),
-            ];
-            let robot = p.robot.compose(&Pose2::new(u.x + w[0], u.y + w[1], u.theta + w[2]));
-            let o = self.observe(robot, p.features.clone(), scan);
+            let n = [standard_normal(&mut rng), standard_normal(&mut rng), standard_normal(&mut rng)];
+            let o = match self.config.proposal {
+                Proposal::Motion => {
+                    let w = [sd[0] * n[0], sd[1] * n[1], sd[2] * n[2]];
+                    let robot = p.robot.compose(&Pose2::new(u.x + w[0], u.y + w[1], u.theta + w[2]));
+                    self.observe(robot, p.features.clone(), scan)
+                }
+                Proposal::Measurement => self.observe_with_proposal(&p.robot, u, q, &n, p.features.clone(), scan),
+            };
             report.matches += o.matches;
             report.new_features += o.new_features;
             report.ni_evaluations += o.ni_evaluations;
@@ -336,6 +352,16 @@ impl ParticleFilter {
             }
         }
         let matches = pending.len();
+        self.finish(Observed { robot, features, matched, taken, log_increment, failed, matches }, scan)
+    }
+
+    /// The end of a particle's step, whatever the proposal: new features
+    /// from the unmatched measurements, then the negative information of
+    /// the a-priori features not taken, both at the particle's (drawn) pose.
+    pub(crate) fn finish(&self, o: Observed, scan: &ParticleScan) -> Outcome {
+        let Observed { robot, mut features, matched, taken, mut log_increment, mut failed, matches } = o;
+        let noise = &self.config.noise;
+        let nf = taken.len();
         for ((z, mount), m) in scan.measurements.iter().zip(&matched) {
             if m.is_none() {
                 let sensor = if *mount == Pose2::identity() { robot } else { robot.compose(mount) };

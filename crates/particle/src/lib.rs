@@ -5,8 +5,9 @@
 //! filter sits between them: each of `N` particles commits to one
 //! association per scan, but the particles disagree — they carry different
 //! robot poses, so they associate differently — and the weights decide.
-//! This crate is FastSLAM 1.0 (Montemerlo et al., AAAI 2002) on the a-priori
-//! map of NAPS: each particle is a robot pose sample with, per feature, a
+//! This crate is FastSLAM 1.0 (Montemerlo et al., AAAI 2002) — or, with
+//! [`Proposal::Measurement`], FastSLAM 2.0 (Montemerlo, Thrun, Koller,
+//! Wegbreit, IJCAI 2003) — on the a-priori map of NAPS: each particle is a robot pose sample with, per feature, a
 //! small 2-D EKF, initialised from the map `N(m_f, Σ_f)`. Given the pose, the
 //! features are independent, so a particle's map is a list of 2×2 filters
 //! rather than one joint covariance (the Rao-Blackwellisation).
@@ -36,6 +37,47 @@
 //! | 5. negative information | `Σ_{a-priori f unmatched} ln(1 − v̂·P_f)`, `P_f = ∫_{footprint} N(Rᵀ(μ_f − t), RᵀP_fR)` | [`naps_negative_info::FootprintProbability::swept_probability`], [`feature::to_frame`] |
 //! | 6. normalise, ESS | `w ∝ exp(ln w)`, `ESS = 1/Σw²` | [`ParticleFilter::weights`], [`ParticleFilter::ess`] |
 //! | 6. resample | systematic, one `u ~ U[0, 1)`, when `ESS < resample_below·N` | [`systematic_resample`] |
+//!
+//! ## The measurement proposal (FastSLAM 2.0), term by term
+//!
+//! With [`Proposal::Measurement`] steps 1–4 become (per particle; `m` a
+//! measurement's sensor mount, `s = x ⊕ m`; [`proposal`]):
+//!
+//! | step | equation | function |
+//! |---|---|---|
+//! | 1. predict the pose | `x̂ = x ⊕ u`, `P = J Q Jᵀ`, `J = ∂(x ⊕ v)/∂v` (exact: `⊕` is linear in `v`) | [`proposal::motion_prior`] |
+//! | 2. linearise at `μ` | `ν = z − h(μ ⊕ m, μ_f)`, `H_x = ∂h/∂s · ∂(μ ⊕ m)/∂x`, `Q_z = H_m Σ_f H_mᵀ + R` | `proposal::linearise` |
+//! | 2. gate, associate | `d² = νᵀT⁻¹ν ≤ χ²₂(p)`, `T = H_x Σ H_xᵀ + Q_z`; the compatible feature of largest `N(ν; 0, T)` | [`ParticleFilter::proposal`] |
+//! | 3. condition | `K = Σ H_xᵀ T⁻¹`, `μ ← μ + Kν`, `Σ ← (I−KH_x)Σ(I−KH_x)ᵀ + K Q_z Kᵀ` (= `(H_xᵀQ_z⁻¹H_x + Σ⁻¹)⁻¹`) | [`proposal::condition`] |
+//! | 4. match weight | `ln N(ν; 0, T) = −ln 2π − ½ ln det T − ½ d²`, at the `(μ, Σ)` of step 3 before this match | [`proposal::condition`] |
+//! | 4. new-feature weight | `ln p_new` as above, `S*` the nearest feature's `T` | [`ParticleFilter::proposal`] |
+//! | 5. draw | `x = μ + L n`, `L Lᵀ = Σ` (after the last match) | [`proposal::sample`] |
+//! | 6. features | update and create at the drawn `x`, as steps 2–3 above; then the NI factor at `x` | [`feature::update`], [`feature::initialise`] |
+//!
+//! Steps 2–4 run over the scan's measurements in order, `(μ, Σ)` starting at
+//! `(x̂, P)` and conditioned on each match before the next is linearised.
+//!
+//! **The weight, derived.** The importance weight of a proposal is target
+//! over proposal. For one step of particle `i` (previous pose `x'`, map
+//! `M`), the target is `p(x | x', u) p(z | x, M)` and the proposal is
+//! `π(x) ≈ p(x | x', u, z, M)`, so
+//! `w = p(x | x', u) p(z | x, M) / p(x | x', u, z, M) = p(z | x', u, M)`:
+//! the *predictive* density of the scan, which does not depend on the drawn
+//! `x` (Montemerlo et al. 2003, eq. 16; Probabilistic Robotics, eq. 13.49).
+//! Linearised, each term is Gaussian:
+//! `p(z_j | x, M) ≈ N(z_j; ẑ_j + H_x(x − μ), Q_z)` (the feature marginalised
+//! with the pose known — `Q_z` is the FastSLAM 1.0 `S`), and `x ~ N(μ, Σ)`,
+//! so `p(z_j | ·) = ∫ N(z_j; ẑ_j + H_x(x − μ), Q_z) N(x; μ, Σ) dx = N(z_j; ẑ_j,
+//! H_x Σ H_xᵀ + Q_z)`: pose term `H_x Σ H_xᵀ`, map term `H_m Σ_f H_mᵀ`, noise
+//! `R`. Several matches: by the chain rule `p(z_1 … z_k | ·) = Π_j p(z_j |
+//! z_1 … z_{j−1}, ·)`, and conditioning on `z_1 … z_{j−1}` is exactly steps
+//! 2–3, so factor `j` is evaluated at the proposal conditioned on the matches
+//! before it — at the predicted pose `(x̂, P)` for the first. (The product
+//! of `N(z_j; ẑ_j(x̂), H_x P H_xᵀ + Q_z)` all at the predicted pose would
+//! count the pose uncertainty once per match; for a linear-Gaussian model
+//! the chain is the joint `N(z; ẑ, H_x P H_xᵀ + diag(Q_z))` exactly,
+//! `tests/proposal.rs`.) New features and the NI factor enter as for the
+//! motion proposal; the NI factor is evaluated at the drawn pose.
 //!
 //! `R` may grow with range ([`MeasurementNoise`]): at the distance from the
 //! sensor to the feature's mean for a prediction, at the measured range for
@@ -72,12 +114,24 @@
 //! * **\[choice\] matches are reported by the particle's feature index**:
 //!   below [`ParticleFilter::n_prior`] the a-priori map's, above it the
 //!   particle's own features in creation order.
-//! * **\[choice\] the proposal is the motion model** (FastSLAM 1.0, not 2.0):
+//! * **\[choice\] the default proposal is the motion model** (FastSLAM 1.0):
 //!   when `Q` is wide against `R`, many particles miss the gate each step
 //!   and pay `p_new`, and the filter leans on resampling; a particle that
 //!   explains an a-priori feature by a feature of its own can then live on
 //!   by matching it — which is what the explicit negative information
-//!   punishes (`tests/mission.rs` counts it).
+//!   punishes (`tests/mission.rs` counts it). [`Proposal::Measurement`] is
+//!   the standard answer (FastSLAM 2.0, above).
+//! * **\[choice\] the measurement proposal associates by maximum likelihood**
+//!   per particle and measurement, greedily in measurement order, at the
+//!   proposal conditioned on the matches before (FastSLAM 2.0's ML
+//!   association; not sampled): gate and likelihood use `T`, which includes
+//!   the pose's uncertainty, so a particle off the measured pose still
+//!   matches and is moved onto it instead of paying `p_new`.
+//! * **\[choice\] the measurement proposal relinearises** `h` at the
+//!   conditioned mean before each further match (an iterated sequential
+//!   update), and uses the Kalman form, which needs no `P⁻¹` (a zero odometry
+//!   variance makes `P` singular; the proposal is then `x̂` itself and the
+//!   filter is the motion proposal's, bit for bit).
 //! * **\[choice\] only `Q`'s diagonal** is used (independent components, as the
 //!   simulator draws them).
 //!
@@ -91,7 +145,9 @@
 //! 1. `new`: per particle in index order, three normals `n_x, n_y, n_θ`
 //!    (also for a zero start covariance);
 //! 2. each `step`: per particle in index order, three normals `n_x, n_y, n_θ`
-//!    (also for a zero `Q`); then, if the step resamples, one uniform.
+//!    (also for a zero `Q`; the motion proposal scales them by `√Q_kk`, the
+//!    measurement proposal maps them through `L`, `L Lᵀ = Σ`); then, if the
+//!    step resamples, one uniform.
 //!
 //! Association, updates and the negative information draw nothing, and the
 //! particles are processed sequentially, so the same inputs and seed give the
@@ -118,12 +174,14 @@ mod config;
 pub mod draw;
 pub mod feature;
 mod filter;
+pub mod proposal;
 mod resample;
 mod scan;
 
-pub use config::{DEFAULT_RESAMPLE_BELOW, MeasurementNoise, NegativeInfo, ParticleConfig};
+pub use config::{DEFAULT_RESAMPLE_BELOW, MeasurementNoise, NegativeInfo, ParticleConfig, Proposal};
 pub use feature::FeaturePrediction;
 pub use filter::{Particle, ParticleFilter, ParticleStepReport};
+pub use proposal::{PoseGaussian, Proposed};
 pub use resample::{effective_sample_size, systematic_resample};
 pub use scan::ParticleScan;
 

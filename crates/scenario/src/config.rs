@@ -137,6 +137,38 @@ pub struct EstimatorConfig {
     /// The particle filter resamples when its effective sample size falls
     /// below this fraction of the particles.
     pub particle_resample_below: f64,
+    /// Where the particle filter draws each particle's pose from: the motion
+    /// model (FastSLAM 1.0, the default; the key then absent from the
+    /// canonical form, so that the fingerprint stays) or the proposal
+    /// conditioned on the scan (FastSLAM 2.0).
+    #[serde(default, skip_serializing_if = "ParticleProposal::is_motion")]
+    pub particle_proposal: ParticleProposal,
+}
+
+/// The particle filter's proposal (docs/MODEL.md, "estimator.particle_proposal").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ParticleProposal {
+    /// The motion model (FastSLAM 1.0).
+    #[default]
+    Motion,
+    /// The motion model conditioned on the scan's matched measurements (FastSLAM 2.0).
+    Measurement,
+}
+
+impl ParticleProposal {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            ParticleProposal::Motion => "motion",
+            ParticleProposal::Measurement => "measurement",
+        }
+    }
+
+    /// Whether this is the default, the motion model.
+    pub const fn is_motion(&self) -> bool {
+        matches!(self, ParticleProposal::Motion)
+    }
 }
 
 /// How `P_f` and the negative-information term are computed (docs/MODEL.md).
@@ -519,13 +551,23 @@ impl OptionalKey {
 }
 
 /// The keys that may be absent from a configuration, with what their absence means.
-pub const OPTIONAL_KEYS: [OptionalKey; 1] = [OptionalKey {
-    table: "world",
-    key: "target",
-    comment: "index k = i·cols + j (row i, column j) of a fixed target feature, 0 <= k < rows·cols; \
-              absent (the baseline): drawn uniformly per mission [docs/MODEL.md; extension: a fixed target for diagnosis]",
-    example: "5",
-}];
+pub const OPTIONAL_KEYS: [OptionalKey; 2] = [
+    OptionalKey {
+        table: "world",
+        key: "target",
+        comment: "index k = i·cols + j (row i, column j) of a fixed target feature, 0 <= k < rows·cols; \
+                  absent (the baseline): drawn uniformly per mission [docs/MODEL.md; extension: a fixed target for diagnosis]",
+        example: "5",
+    },
+    OptionalKey {
+        table: "estimator",
+        key: "particle_proposal",
+        comment: "\"motion\" | \"measurement\": pf / pf_naps draw each pose from the motion model (FastSLAM 1.0) or \
+                  from it conditioned on the scan's matches (FastSLAM 2.0, Montemerlo et al. IJCAI 2003); absent (the \
+                  baseline): the motion model [choice] docs/MODEL.md: the thesis names no filter (§5.2.1)",
+        example: "\"measurement\"",
+    },
+];
 
 /// The optional key at `path` (`table.key`), if it is one.
 pub(crate) fn optional_key(path: &[String]) -> Option<&'static OptionalKey> {

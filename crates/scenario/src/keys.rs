@@ -71,6 +71,7 @@ impl Config {
                 max_assignments: 4096,
                 particles: 200,
                 particle_resample_below: 0.5,
+                particle_proposal: ParticleProposal::Motion,
             },
             negative_info: NegativeInfoConfig {
                 method: NiMethod::MonteCarlo,
@@ -420,6 +421,11 @@ impl Config {
             let o = &OPTIONAL_KEYS[0];
             let at = keys.iter().rposition(|key| key.table == o.table).map_or(keys.len(), |i| i + 1);
             keys.insert(at, k(o.table, o.key, int(t), o.comment));
+        }
+        if !e.particle_proposal.is_motion() {
+            let o = &OPTIONAL_KEYS[1];
+            let at = keys.iter().rposition(|key| key.table == o.table).map_or(keys.len(), |i| i + 1);
+            keys.insert(at, k(o.table, o.key, string(e.particle_proposal.as_str()), o.comment));
         }
         keys
     }

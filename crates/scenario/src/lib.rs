@@ -72,8 +72,8 @@ mod world;
 pub use compass::{Compass8, PlanRotation};
 pub use config::{
     Approach, BASELINE_TOML, Config, ConfigKey, Distance, EstimatorConfig, Ingress, MatchReward, MissionConfig,
-    NegativeInfoConfig, NiMethod, NiState, OPTIONAL_KEYS, OdometryModel, OptionalKey, Plan, RobotConfig, SensorConfig,
-    TABLES, WorldConfig, fnv1a64,
+    NegativeInfoConfig, NiMethod, NiState, OPTIONAL_KEYS, OdometryModel, OptionalKey, ParticleProposal, Plan,
+    RobotConfig, SensorConfig, TABLES, WorldConfig, fnv1a64,
 };
 pub use error::{ConfigError, Location};
 pub use rng::{MissionSeed, Purpose, poisson, standard_normal, uniform_index, uniform01};
