@@ -84,6 +84,9 @@ pub struct LiveStep {
     /// The estimates recorded, best first: every hypothesis of a tree, the
     /// one state of a single filter, the best particle.
     pub hypotheses: Vec<LiveHypothesis>,
+    /// A particle filter's every particle after the step (pose, normalised
+    /// weight), by particle index; empty for the other estimators.
+    pub particles: Vec<(Pose2, f64)>,
 }
 
 /// A trace with every live hypothesis of every step ([`fly_live`]).
@@ -232,6 +235,7 @@ impl Recorder {
         let last = footprint.apexes().len() - 1;
         let detection_sweeps =
             (0..s.scan.measurements.len()).map(|j| s.scan.sweeps.get(j).copied().unwrap_or(last)).collect();
-        LiveStep { step: s.step, footprint, detection_sweeps, alive: flight.nav.len(), hypotheses }
+        let particles = flight.nav.particle_cloud();
+        LiveStep { step: s.step, footprint, detection_sweeps, alive: flight.nav.len(), hypotheses, particles }
     }
 }

@@ -286,6 +286,15 @@ impl Navigator {
         out
     }
 
+    /// A particle filter's particles (pose and normalised weight); empty for
+    /// the other estimators.
+    pub(crate) fn particle_cloud(&self) -> Vec<(Pose2, f64)> {
+        match self {
+            Navigator::Particle(p) => p.cloud(),
+            Navigator::Tree(_) | Navigator::Single(_) => Vec::new(),
+        }
+    }
+
     /// Hypotheses alive.
     pub(crate) fn len(&self) -> usize {
         match self {

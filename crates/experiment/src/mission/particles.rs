@@ -143,6 +143,12 @@ impl Particles {
             .unwrap_or_default()
     }
 
+    /// Every particle's pose and normalised weight, by particle index (the
+    /// cloud, for a replay).
+    pub(super) fn cloud(&self) -> Vec<(Pose2, f64)> {
+        self.filter.particles().iter().map(|p| p.robot()).zip(self.filter.weights().iter().copied()).collect()
+    }
+
     /// Particles alive.
     pub(super) fn len(&self) -> usize {
         self.filter.len()

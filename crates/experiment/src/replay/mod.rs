@@ -66,7 +66,8 @@ pub enum EstimatorKind {
     Tree,
     /// A single-hypothesis filter (nn, jcbb): its one estimate.
     Single,
-    /// A particle filter: its best particle (`alive` counts the particles).
+    /// A particle filter: its best particle (`alive` counts the particles),
+    /// and the whole cloud ([`ReplayStep::particles`]).
     Particles,
 }
 
@@ -218,6 +219,11 @@ pub struct ReplayStep {
     pub true_rank: Option<usize>,
     /// The hypotheses drawn, best first.
     pub hyps: Vec<ReplayHypothesis>,
+    /// A particle filter's cloud after the step, one `[x, y, θ, w]` per
+    /// particle (m, m, rad, normalised weight to 3 significant digits), by
+    /// particle index; absent for the other estimators.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub particles: Vec<[f64; 4]>,
 }
 
 /// Everything the page shows of one mission.
@@ -404,6 +410,14 @@ fn step(t: &TraceStep, l: &LiveStep, prior: &[[f64; 5]], full_maps: bool, target
         alive: l.alive,
         true_rank: t.true_rank,
         hyps: l.hypotheses.iter().map(|h| hypothesis(h, prior, full_maps || h.rank == 0, target)).collect(),
+        particles: l
+            .particles
+            .iter()
+            .map(|(p, w)| {
+                let [x, y, th] = pose(p);
+                [x, y, th, sig3(*w)]
+            })
+            .collect(),
     }
 }
 

@@ -166,7 +166,16 @@
     const h = s.hyps[state.sel];
     const fp = $("layer-footprint"), paths = $("layer-paths"), ev = $("layer-evidence");
     const hyps = $("layer-hyps"), dets = $("layer-detections"), truth = $("layer-truth");
-    [fp, paths, ev, hyps, dets, truth].forEach(clear);
+    const cloud = $("layer-particles");
+    [fp, paths, ev, cloud, hyps, dets, truth].forEach(clear);
+    // A particle filter's whole cloud: a dot per particle, its opacity
+    // growing with its weight (relative to the heaviest).
+    const ps = s.particles || [];
+    const wMax = Math.max(0, ...ps.map((p) => p[3]));
+    for (const [x, y, , w] of ps) {
+      const o = wMax > 0 ? 0.15 + 0.85 * (w / wMax) : 0.5;
+      el("circle", { class: "particle", cx: X(x), cy: Y(y), r: 0.45 * unit, "fill-opacity": o.toFixed(3) }, cloud);
+    }
     // The swept area filled (one path: overlapping sweeps fill once), the
     // last sweep — the end pose's sector — outlined.
     const lastSweep = s.sweeps.slice(-1);
@@ -234,7 +243,7 @@
     const info = $("step-info");
     clear(info);
     const drawn = s.hyps.length;
-    const alive = isTree ? `${s.alive} hypotheses alive` : data.kind === "particles" ? `${s.alive} particles (the best drawn)` : "one estimate";
+    const alive = isTree ? `${s.alive} hypotheses alive` : data.kind === "particles" ? `${s.alive} particles (dots: the cloud, opacity by weight; the best drawn with its ellipse)` : "one estimate";
     const truthNote = s.true_rank !== null ? `the true history is at rank ${s.true_rank}`
       : data.true_lost_step !== null ? `the true history was lost at step ${data.true_lost_step}` : "the true history is not alive";
     html("div", `${s.seeking ? "seeking the target" : "surveying"} · ${alive} · ${s.detections.length} detection(s) · ${truthNote}`, info);
@@ -401,6 +410,9 @@
       drawnPerStep.push(drawn);
       if (drawn !== s.hyps.length) problems.push(`step ${s.step}: ${drawn} hypotheses drawn, the data has ${s.hyps.length}`);
       if (isTree && drawn !== s.alive) problems.push(`step ${s.step}: ${drawn} drawn, ${s.alive} alive`);
+      const dots = document.querySelectorAll("#layer-particles .particle").length;
+      const cloudWanted = data.kind === "particles" ? s.alive : 0;
+      if (dots !== cloudWanted || (s.particles || []).length !== cloudWanted) problems.push(`step ${s.step}: ${dots} particles drawn, ${(s.particles || []).length} in the data, ${cloudWanted} expected`);
       const rows = document.querySelectorAll("#hyp-list tr.row").length;
       if (rows !== s.hyps.length) problems.push(`step ${s.step}: ${rows} rows listed, ${s.hyps.length} in the data`);
       for (let i = 0; i < s.hyps.length; i++) {

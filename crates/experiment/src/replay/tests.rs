@@ -280,3 +280,26 @@ fn the_page_is_deterministic_and_self_contained() {
     }
     assert!(a.starts_with("<!DOCTYPE html>"));
 }
+
+/// A particle filter's replay carries its whole cloud every step — one
+/// `[x, y, θ, w]` per particle alive, weights summing to 1 (to their
+/// rounding), the best particle the drawn estimate — and the tree's none.
+#[test]
+fn a_particle_filter_replays_its_cloud() {
+    let d = data(Estimator::Pf, ReplayOptions::default());
+    for s in &d.steps {
+        assert_eq!(s.particles.len(), s.alive, "step {}", s.step);
+        let sum: f64 = s.particles.iter().map(|p| p[3]).sum();
+        assert!((sum - 1.0).abs() <= 5e-3 * s.alive as f64 / 100.0 + 1e-3, "step {}: weights sum to {sum}", s.step);
+        let best = s.particles.iter().fold(f64::NEG_INFINITY, |m, p| m.max(p[3]));
+        let ml = s.hyps[0].pose;
+        assert!(
+            s.particles.iter().any(|p| p[3] == best && p[0] == ml[0] && p[1] == ml[1]),
+            "step {}: the drawn estimate is not the heaviest particle",
+            s.step
+        );
+    }
+    let tree = data(Estimator::Naps, ReplayOptions::default());
+    assert!(tree.steps.iter().all(|s| s.particles.is_empty()));
+    assert!(!tree.to_json().unwrap().contains("\"particles\""));
+}
