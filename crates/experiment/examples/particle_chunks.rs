@@ -8,7 +8,7 @@
 //! cargo run --release -p naps-experiment --example particle_chunks -- fly \
 //!     --out DIR --config FILE --counts 200,1000 --estimators pos,naps,pf,pf_naps \
 //!     --missions 1000 --chunk 100 [--seed 1]
-//! cargo run --release -p naps-experiment --example particle_chunks -- summary --out DIR
+//! cargo run --release -p naps-experiment --example particle_chunks -- summary --out DIR [--svg FILE]
 //! ```
 //!
 //! `fly` goes chunk by chunk (missions `k·chunk … (k+1)·chunk − 1`), for
@@ -124,6 +124,17 @@ fn successes(rows: &BTreeMap<u64, &Value>) -> BTreeMap<u64, bool> {
         .collect()
 }
 
+/// The chunks wholly inside the missions `common`.
+fn chunks_inside<'a>(r: &BTreeMap<u64, &'a Value>, common: &BTreeMap<u64, bool>) -> Vec<&'a Value> {
+    r.values()
+        .filter(|v| {
+            let f = v["first"].as_u64().unwrap();
+            (f..f + v["missions"].as_u64().unwrap()).all(|m| common.contains_key(&m))
+        })
+        .copied()
+        .collect()
+}
+
 fn summary(args: &[String]) {
     let out = PathBuf::from(flag(args, "--out").expect("--out DIR"));
     let mut files: Vec<Value> = Vec::new();
@@ -176,16 +187,7 @@ fn summary(args: &[String]) {
                 );
             }
             // Diagnostics and time over the chunks wholly inside the common missions.
-            let inside = |r: &BTreeMap<u64, &Value>| -> Vec<&Value> {
-                r.values()
-                    .filter(|v| {
-                        let f = v["first"].as_u64().unwrap();
-                        (f..f + v["missions"].as_u64().unwrap()).all(|m| common.contains_key(&m))
-                    })
-                    .copied()
-                    .collect()
-            };
-            let mine_in = inside(mine);
+            let mine_in = chunks_inside(mine, &common);
             let sum = |k: &str| mine_in.iter().map(|v| v[k].as_f64().unwrap()).sum::<f64>();
             let steps = sum("steps");
             let ms_of = |rows: &[&Value]| {
@@ -195,7 +197,7 @@ fn summary(args: &[String]) {
                     .sum::<f64>()
                     / m.max(1.0)
             };
-            let tree_ms = |t: &str| by.get(&key(0, t)).map(|r| ms_of(&inside(r)));
+            let tree_ms = |t: &str| by.get(&key(0, t)).map(|r| ms_of(&chunks_inside(r, &common)));
             rows.push(json!({
                 "particles": count, "estimator": e, "missions": n,
                 "first_mission": common.keys().next(), "last_mission": common.keys().last(),
@@ -210,7 +212,76 @@ fn summary(args: &[String]) {
             }));
         }
     }
+    if let Some(svg) = flag(args, "--svg") {
+        std::fs::write(svg, count_chart(&rows)).unwrap();
+    }
     println!("{}", serde_json::to_string_pretty(&json!({ "rows": rows })).unwrap());
+}
+
+/// Success [%] against the particle count (categorical x), PF and PF + NI
+/// with ±1.96·SE bars, and POS on the same missions as a reference line.
+fn count_chart(rows: &[Value]) -> String {
+    use naps_experiment::svg::{LineChart, Series, XAxis};
+    let counts: Vec<i64> = rows
+        .iter()
+        .map(|r| r["particles"].as_i64().unwrap())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    let point = |r: &Value| {
+        let (p, n) = (r["rate"].as_f64().unwrap(), r["missions"].as_f64().unwrap());
+        (100.0 * p, 100.0 * Z * (p * (1.0 - p) / n.max(1.0)).sqrt())
+    };
+    let mut series = Vec::new();
+    for (e, name, color) in [("pf", "PF (2.0)", "#9467bd"), ("pf_naps", "PF (2.0) + NI", "#ff7f0e")] {
+        let points = counts
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| {
+                let r = rows.iter().find(|r| r["estimator"] == e && r["particles"].as_i64() == Some(*c))?;
+                let (y, err) = point(r);
+                Some((i as f64, y, err))
+            })
+            .collect();
+        series.push(Series { name: name.into(), color: Some(color.into()), marker: None, points });
+    }
+    let pos = counts
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| {
+            let r = rows.iter().find(|r| r["estimator"] == "pf" && r["particles"].as_i64() == Some(*c))?;
+            let m = &r["paired"]["minus_pos"];
+            let y = 100.0 * m["reference_successes"].as_f64()? / r["missions"].as_f64()?;
+            Some((i as f64, y, 0.0))
+        })
+        .collect();
+    series.push(Series {
+        name: "POS (same missions)".into(),
+        color: Some("#1f77b4".into()),
+        marker: None,
+        points: pos,
+    });
+    let n: Vec<String> = counts
+        .iter()
+        .filter_map(|c| {
+            rows.iter().find(|r| r["particles"].as_i64() == Some(*c)).map(|r| format!("{c}: n = {}", r["missions"]))
+        })
+        .collect();
+    LineChart {
+        title: "PF with FastSLAM 2.0's proposal against its particle count".into(),
+        x_label: "particles".into(),
+        y_label: "Success Percent [%]".into(),
+        x_axis: XAxis::Categorical(counts.iter().map(|c| c.to_string()).collect()),
+        y_range: None,
+        y_bounds: Some((0.0, 100.0)),
+        bars: false,
+        notes: vec![format!(
+            "estimator.particle_proposal = \"measurement\"; missions from 0 of seed 1, paired; bars ±1.96·SE; {}",
+            n.join(", ")
+        )],
+        series,
+    }
+    .render(720.0, 460.0)
 }
 
 fn main() {
