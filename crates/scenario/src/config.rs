@@ -142,6 +142,38 @@ pub struct EstimatorConfig {
     /// When the star branch of a measurement adds a feature (optional key; default `always`).
     #[serde(default, skip_serializing_if = "NewFeature::is_default")]
     pub new_feature: NewFeature,
+    /// Where the particle filter draws each particle's pose from: the motion
+    /// model (FastSLAM 1.0, the default; the key then absent from the
+    /// canonical form, so that the fingerprint stays) or the proposal
+    /// conditioned on the scan (FastSLAM 2.0).
+    #[serde(default, skip_serializing_if = "ParticleProposal::is_motion")]
+    pub particle_proposal: ParticleProposal,
+}
+
+/// The particle filter's proposal (docs/MODEL.md, "estimator.particle_proposal").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ParticleProposal {
+    /// The motion model (FastSLAM 1.0).
+    #[default]
+    Motion,
+    /// The motion model conditioned on the scan's matched measurements (FastSLAM 2.0).
+    Measurement,
+}
+
+impl ParticleProposal {
+    /// The TOML spelling.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            ParticleProposal::Motion => "motion",
+            ParticleProposal::Measurement => "measurement",
+        }
+    }
+
+    /// Whether this is the default, the motion model.
+    pub const fn is_motion(&self) -> bool {
+        matches!(self, ParticleProposal::Motion)
+    }
 }
 
 /// How `P_f` and the negative-information term are computed (docs/MODEL.md).
@@ -615,7 +647,7 @@ impl OptionalKey {
 /// The keys that may be absent from a configuration, with what their absence means.
 /// The keys with a default (`defaulted`) are written by [`Config::keys`] only
 /// when they differ from it, so that adding one changes no fingerprint.
-pub const OPTIONAL_KEYS: [OptionalKey; 6] = [
+pub const OPTIONAL_KEYS: [OptionalKey; 7] = [
     OptionalKey {
         table: "world",
         key: "target",
@@ -631,6 +663,15 @@ pub const OPTIONAL_KEYS: [OptionalKey; 6] = [
                   feature is individually compatible (otherwise it discards the measurement) [choice] docs/MODEL.md: thesis \
                   §4.1.2 'a new feature in the map'; the base simulator's slam.m adds one only where none is compatible",
         example: "\"always\"",
+        defaulted: true,
+    },
+    OptionalKey {
+        table: "estimator",
+        key: "particle_proposal",
+        comment: "\"motion\" | \"measurement\": pf / pf_naps draw each pose from the motion model (FastSLAM 1.0) or \
+                  from it conditioned on the scan's matches (FastSLAM 2.0, Montemerlo et al. IJCAI 2003); absent (the \
+                  baseline): the motion model [choice] docs/MODEL.md: the thesis names no filter (§5.2.1)",
+        example: "\"measurement\"",
         defaulted: true,
     },
     OptionalKey {

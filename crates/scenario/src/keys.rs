@@ -72,6 +72,7 @@ impl Config {
                 particles: 200,
                 particle_resample_below: 0.5,
                 new_feature: NewFeature::Always,
+                particle_proposal: ParticleProposal::Motion,
             },
             negative_info: NegativeInfoConfig {
                 method: NiMethod::MonteCarlo,
@@ -500,6 +501,11 @@ impl Config {
             let Some(value) = value else { continue };
             let at = keys.iter().rposition(|key| key.table == o.table).map_or(keys.len(), |i| i + 1);
             keys.insert(at, k(o.table, o.key, value, o.comment));
+        }
+        if !e.particle_proposal.is_motion() {
+            let o = &OPTIONAL_KEYS[1];
+            let at = keys.iter().rposition(|key| key.table == o.table).map_or(keys.len(), |i| i + 1);
+            keys.insert(at, k(o.table, o.key, string(e.particle_proposal.as_str()), o.comment));
         }
         keys
     }

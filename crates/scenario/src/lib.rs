@@ -74,8 +74,8 @@ pub use compass::{Compass8, PlanRotation};
 pub use config::{
     Approach, BASELINE_TOML, Config, ConfigKey, CreatedFeatures, DEFAULT_GREEDY_BELIEF, Distance, EstimatorConfig,
     GreedyTrigger, Ingress, MatchReward, MissionConfig, NegativeInfoConfig, NewFeature, NiFactors, NiMethod, NiState,
-    OPTIONAL_KEYS, OdometryModel, OptionalKey, Plan, PlannerConfig, PlannerObjective, RobotConfig, SensorConfig, TABLES,
-    WorldConfig, fnv1a64,
+    OPTIONAL_KEYS, OdometryModel, OptionalKey, ParticleProposal, Plan, PlannerConfig, PlannerObjective, RobotConfig,
+    SensorConfig, TABLES, WorldConfig, fnv1a64,
 };
 pub use error::{ConfigError, Location};
 pub use rng::{MissionSeed, Purpose, poisson, standard_normal, uniform_index, uniform01};

@@ -66,7 +66,8 @@ pub enum EstimatorKind {
     Tree,
     /// A single-hypothesis filter (nn, jcbb): its one estimate.
     Single,
-    /// A particle filter: its best particle (`alive` counts the particles).
+    /// A particle filter: its best particle (`alive` counts the particles),
+    /// and the whole cloud ([`ReplayStep::particles`]).
     Particles,
 }
 
@@ -221,6 +222,11 @@ pub struct ReplayStep {
     /// `mission.plan = "active"`: the planner's decision before this step, if it made one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plan: Option<ReplayPlan>,
+    /// A particle filter's cloud after the step, one `[x, y, θ, w]` per
+    /// particle (m, m, rad, normalised weight to 3 significant digits), by
+    /// particle index; absent for the other estimators.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub particles: Vec<[f64; 4]>,
 }
 
 /// A decision of the active planner, as the page draws it: each candidate leg from the ML
@@ -471,6 +477,14 @@ fn step(t: &TraceStep, l: &LiveStep, prior: &[[f64; 5]], full_maps: bool, target
         true_rank: t.true_rank,
         hyps: l.hypotheses.iter().map(|h| hypothesis(h, prior, full_maps || h.rank == 0, target)).collect(),
         plan: t.decision.as_ref().map(replay_plan),
+        particles: l
+            .particles
+            .iter()
+            .map(|(p, w)| {
+                let [x, y, th] = pose(p);
+                [x, y, th, sig3(*w)]
+            })
+            .collect(),
     }
 }
 

@@ -206,7 +206,8 @@
     const fp = $("layer-footprint"), paths = $("layer-paths"), ev = $("layer-evidence");
     const hyps = $("layer-hyps"), dets = $("layer-detections"), truth = $("layer-truth");
     const plan = $("layer-plan");
-    [fp, paths, ev, hyps, dets, truth, plan].forEach(clear);
+    const cloud = $("layer-particles");
+    [fp, paths, ev, cloud, hyps, dets, truth, plan].forEach(clear);
     // The active planner's decision before this step: every candidate leg from the ML position.
     if (s.plan) {
       s.plan.candidates.forEach((c, i) => {
@@ -219,6 +220,14 @@
         const t = el("text", { class: "plan-label" + chosen, x: X(end[0]) + 0.6 * unit, y: Y(end[1]) }, plan);
         t.textContent = `${c.label} ${fmt(c.value, 2)}`;
       });
+    }
+    // A particle filter's whole cloud: a dot per particle, its opacity
+    // growing with its weight (relative to the heaviest).
+    const ps = s.particles || [];
+    const wMax = Math.max(0, ...ps.map((p) => p[3]));
+    for (const [x, y, , w] of ps) {
+      const o = wMax > 0 ? 0.15 + 0.85 * (w / wMax) : 0.5;
+      el("circle", { class: "particle", cx: X(x), cy: Y(y), r: 0.45 * unit, "fill-opacity": o.toFixed(3) }, cloud);
     }
     // The swept area filled (one path: overlapping sweeps fill once), the
     // last sweep — the end pose's sector — outlined.
@@ -289,7 +298,7 @@
     const info = $("step-info");
     clear(info);
     const drawn = s.hyps.length;
-    const alive = isTree ? `${s.alive} hypotheses alive` : data.kind === "particles" ? `${s.alive} particles (the best drawn)` : "one estimate";
+    const alive = isTree ? `${s.alive} hypotheses alive` : data.kind === "particles" ? `${s.alive} particles (dots: the cloud, opacity by weight; the best drawn with its ellipse)` : "one estimate";
     const truthNote = s.true_rank !== null ? `the true history is at rank ${s.true_rank}`
       : data.true_lost_step !== null ? `the true history was lost at step ${data.true_lost_step}${lostWhy()}` : "the true history is not alive";
     html("div", `${s.seeking ? "seeking the target" : "surveying"} · ${alive} · ${s.detections.length} detection(s) · ${truthNote}`, info);
@@ -485,6 +494,9 @@
       }
       if (s.plan) planSteps++;
       legsDrawn += legs;
+      const dots = document.querySelectorAll("#layer-particles .particle").length;
+      const cloudWanted = data.kind === "particles" ? s.alive : 0;
+      if (dots !== cloudWanted || (s.particles || []).length !== cloudWanted) problems.push(`step ${s.step}: ${dots} particles drawn, ${(s.particles || []).length} in the data, ${cloudWanted} expected`);
       const rows = document.querySelectorAll("#hyp-list tr.row").length;
       if (rows !== s.hyps.length) problems.push(`step ${s.step}: ${rows} rows listed, ${s.hyps.length} in the data`);
       for (let i = 0; i < s.hyps.length; i++) {
