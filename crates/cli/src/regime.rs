@@ -3,8 +3,8 @@
 
 use super::Failure;
 use super::common::write_atomic;
-use naps_sweep::regime::{self, draw, front, map};
 use naps_experiment::stats::Z95;
+use naps_sweep::regime::{self, draw, front, map};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `naps regime`.
@@ -16,8 +16,7 @@ results and how they were made.
 
 Examples:
   naps regime map fixtures/regime/visibility.map.toml --out docs/regime/visibility
-  naps regime front --missions docs/regime/pareto/pareto-hypotheses.missions.csv \\
-      --costs docs/regime/cpu-per-mission.csv --out docs/regime/pareto-cpu
+  naps regime front --missions pareto.missions.csv --costs docs/regime/cpu-per-mission.csv --out front
   naps regime why --missions docs/regime/pareto/pareto-hypotheses.missions.csv")]
 pub(crate) struct Args {
     #[command(subcommand)]

@@ -203,8 +203,8 @@ impl Progress for Bar<'_> {
     fn point(&self, k: usize, point: usize) {
         let x = &self.sweep.points[point].x;
         let msg = format!("{} point {}/{} (x = {x})", self.sweep.name, k + 1, self.of);
-        // A log (stderr not a terminal) gets one line per point.
-        self.bar.line(&format!("{msg} started"));
+        // A log (stderr not a terminal) gets one line per point, as it starts.
+        self.bar.line(&format!("{}: point {}/{} (x = {x}) started", self.sweep.name, k + 1, self.of));
         self.bar.set_message(msg);
     }
     fn resumed(&self, _point: usize) {

@@ -70,7 +70,8 @@ fn a_missing_directory_or_robot_exits_2() {
     let o = naps(&["mrclam", "calibrate", "--data", "/nonexistent/mrclam"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("Barcodes.dat") && err.contains("missing"), "{err}");
+    // The reader names the missing dataset directory itself (not a file inside it).
+    assert!(err.contains("/nonexistent/mrclam") && err.contains("missing"), "{err}");
     let data = excerpt();
     let o = naps(&["mrclam", "calibrate", "--data", data.to_str().unwrap(), "--robots", "3"]);
     let err = String::from_utf8_lossy(&o.stderr);

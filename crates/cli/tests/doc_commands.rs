@@ -200,7 +200,7 @@ fn every_documented_naps_command_parses() {
     // The extraction is not vacuous: the lines that matter most are found.
     for (origin, line) in [
         ("README.md:4", "naps run"),
-        ("naps ni --help", "naps ni --mean 12,2 --cov 1.2,0.3,0.8 --range 20 --half-angle 11.25"),
+        ("naps ni --help", "naps ni --mean 12,2 --cov 1.2,0.3,0.8 --half-angle 5"),
         ("README.md", "naps world --seed 1 --svg docs/world.svg"),
         ("naps config --help", "naps config --print"),
     ] {
@@ -253,6 +253,11 @@ fn plan(c: &DocCommand) -> Plan {
     if args.iter().any(|w| w.contains('*')) || args.first().is_some_and(|s| s == "merge") {
         return Plan::ParseOnly(
             "naps merge needs every shard of a finished sweep (tests/cli_sweep.rs merges real ones)",
+        );
+    }
+    if args.first().is_some_and(|s| s == "regime") {
+        return Plan::ParseOnly(
+            "naps regime computes from finished sweeps' records (naps-sweep's regime tests compute from hand-built ones)",
         );
     }
     if args.first().is_some_and(|s| s == "ablate") && args.iter().any(|a| a == "--replot") {
@@ -314,8 +319,22 @@ fn scratch() -> PathBuf {
         let path = entry.unwrap().path();
         std::fs::copy(&path, dir.join("fixtures/figures").join(path.file_name().unwrap())).unwrap();
     }
-    std::fs::copy(root().join("fixtures/ablation.toml"), dir.join("fixtures/ablation.toml")).unwrap();
-    for sub in ["fixtures/profiles", "fixtures/scenarios", "fixtures/sweeps", "fixtures/comparisons"] {
+    // Every ablation file (fixtures/ablation*.toml).
+    for entry in std::fs::read_dir(root().join("fixtures")).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if name.starts_with("ablation") && name.ends_with(".toml") {
+            std::fs::copy(&path, dir.join("fixtures").join(&name)).unwrap();
+        }
+    }
+    for sub in [
+        "fixtures/profiles",
+        "fixtures/scenarios",
+        "fixtures/sweeps",
+        "fixtures/comparisons",
+        "fixtures/active",
+        "fixtures/regime",
+    ] {
         std::fs::create_dir_all(dir.join(sub)).unwrap();
         for entry in std::fs::read_dir(root().join(sub)).unwrap() {
             let path = entry.unwrap().path();

@@ -9,10 +9,10 @@
 //! * Flights with the active plan are deterministic and stay paired.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use nalgebra::SMatrix;
 use naps_experiment::mission::Flight;
 use naps_experiment::planner::{Belief, Candidate, Decision, FeatureView, HypothesisView, Leg, Planner, PlannerInput};
 use naps_experiment::tree_config::Prepared;
+use naps_geometry::nalgebra::SMatrix;
 use naps_geometry::{Mat3, Pose2, Vec2};
 use naps_hypotheses::Scorer;
 use naps_scenario::{Config, MissionSeed, sample_world};

@@ -194,7 +194,8 @@ prop_compose! {
         hostile_spacing in prop_oneof![50 => Just(None), 1 => hostile().prop_map(Some)],
         relative_range in prop_oneof![1 => Just(None), 3 => log_uniform(0.3, 6.0).prop_map(Some)],
     ) -> Config {
-        let mut c = Config { world, robot, sensor, estimator, negative_info, mission };
+        let planner = Config::baseline().planner;
+        let mut c = Config { world, robot, sensor, estimator, negative_info, mission, planner };
         // The exact quadrature costs ~100 times the Monte Carlo set per
         // feature and child: keep its trees small (a step has up to
         // H × 4096 children when every detection is compatible with every feature).

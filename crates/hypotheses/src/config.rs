@@ -357,6 +357,8 @@ impl TreeConfig {
                 min_miss_probability: 1e-9,
                 evaluate_on: NiState::Posterior,
                 two_state: None,
+                factors: NiFactors::PerMeasurement,
+                features: NiFeatures::All,
             },
             distance: DistanceScale::Squared,
             match_reward: MatchReward::PerMatch,
@@ -364,6 +366,7 @@ impl TreeConfig {
             max_assignments: 4096,
             children: Children::All,
             unmatched: Unmatched::NewFeature,
+            new_feature: NewFeatureRule::Always,
         }
     }
 

@@ -5,8 +5,8 @@
 #![allow(clippy::unwrap_used)]
 
 use super::*;
-use crate::realdata::fly::{Assigned, Flown};
-use crate::realdata::setup::{Draw, Field, Segment, Truth};
+use crate::fly::{Assigned, Flown};
+use crate::setup::{Draw, Field, Segment, Truth};
 use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, Vec2};
 use naps_mrclam::frames::{Detection, Frame, ScanClock};
 use naps_mrclam::profile::FieldOfView;

@@ -492,6 +492,7 @@ impl Config {
         let present = [
             w.target.map(int),
             (!e.new_feature.is_default()).then(|| string(e.new_feature.as_str())),
+            (!e.particle_proposal.is_motion()).then(|| string(e.particle_proposal.as_str())),
             (!n.factors.is_default()).then(|| string(n.factors.as_str())),
             (!n.created_features.is_default()).then(|| string(n.created_features.as_str())),
             (!m.greedy_trigger.is_default()).then(|| string(m.greedy_trigger.as_str())),
@@ -501,11 +502,6 @@ impl Config {
             let Some(value) = value else { continue };
             let at = keys.iter().rposition(|key| key.table == o.table).map_or(keys.len(), |i| i + 1);
             keys.insert(at, k(o.table, o.key, value, o.comment));
-        }
-        if !e.particle_proposal.is_motion() {
-            let o = &OPTIONAL_KEYS[1];
-            let at = keys.iter().rposition(|key| key.table == o.table).map_or(keys.len(), |i| i + 1);
-            keys.insert(at, k(o.table, o.key, string(e.particle_proposal.as_str()), o.comment));
         }
         keys
     }

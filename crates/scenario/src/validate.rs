@@ -237,7 +237,8 @@ impl Config {
         int_within("planner.leg_steps", u(p.leg_steps), 1, 8)?;
         int_within("planner.replan_every", u(p.replan_every), 1, u(p.leg_steps))?;
         positive_length("planner.step_length", p.step_length)?;
-        if p.step_length > self.robot.max_step {
+        // Across tables only where the planner flies: its keys have no effect on other plans.
+        if matches!(self.mission.plan, crate::Plan::Active) && p.step_length > self.robot.max_step {
             return Err(invalid(
                 "planner.step_length",
                 Num(p.step_length),

@@ -102,11 +102,11 @@ use toml::{Table, Value};
 
 pub mod ablation;
 mod dir;
-pub mod regime;
 mod flights;
 mod io;
 mod layout;
 mod merge;
+pub mod regime;
 mod run;
 mod spec;
 

@@ -137,7 +137,7 @@ pub struct TrueLost {
 }
 
 /// Why `before`'s step `s` lost the true history (`truth` includes the step).
-fn why_lost(before: &HypothesisTree, s: &FlightStep, truth: &super::navigator::Truth) -> TrueLost {
+fn why_lost(before: &HypothesisTree, s: &FlightStep, truth: &super::judge::Truth) -> TrueLost {
     let p = before.pruning();
     let run = |pruning: Pruning| {
         let mut t = before.with_pruning(pruning);

@@ -3,7 +3,7 @@
 //! the target's place in its map. Nothing here can see the world: a [`Belief`] is made from a
 //! [`HypothesisTree`] (or, in tests, by hand) and from nothing else.
 
-use nalgebra::{SMatrix, SVector};
+use naps_geometry::nalgebra::{SMatrix, SVector};
 use naps_geometry::sensor::relative_gaussian;
 use naps_geometry::{Gaussian2, Mat3, Pose2, Sector, Vec2};
 use naps_hypotheses::{FeatureOrigin, HypothesisTree};

@@ -260,8 +260,8 @@ pub struct ReplayCandidate {
     pub miss: f64,
 }
 
-fn replay_plan(d: &crate::planner::Decision) -> ReplayPlan {
-    use crate::planner::{Leg, SeekReason};
+fn replay_plan(d: &naps_experiment::planner::Decision) -> ReplayPlan {
+    use naps_experiment::planner::{Leg, SeekReason};
     ReplayPlan {
         origin: metres(d.origin),
         region_mass: round_to(d.region_mass, 4),
@@ -317,7 +317,7 @@ pub struct ReplayData {
     /// Why it was lost at that step, by which rule (a tree only; `None`
     /// otherwise): `{"step", "by", "detail"}`, `by` one of `gated`,
     /// `assignment_cap`, `min_score`, `bhattacharyya`, `hypothesis_cap`, `pruning`.
-    pub true_lost_why: Option<crate::mission::TrueLost>,
+    pub true_lost_why: Option<naps_experiment::mission::TrueLost>,
     /// Why no hypothesis has `evidence` (POS, the grid method, a baseline …).
     pub evidence_unavailable: Option<String>,
     /// Every step.

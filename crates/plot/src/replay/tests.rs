@@ -25,7 +25,7 @@ fn live(estimator: Estimator) -> &'static LiveTrace {
     let all = CACHE.get_or_init(|| {
         let prep = prepared();
         let world = sample_world(&prep.config, &SEED);
-        [Estimator::Naps, Estimator::Pos, Estimator::Nn, Estimator::Pf]
+        [Estimator::Naps, Estimator::Pos, Estimator::Ums, Estimator::Nn, Estimator::Pf]
             .into_iter()
             .map(|e| (e, fly_live(prep, &world, &SEED, e).unwrap().1))
             .collect()

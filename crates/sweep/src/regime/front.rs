@@ -2,8 +2,8 @@
 //! equal cost ([`equal_cost`]; the derivation is in the module essay of [`super`]).
 
 use super::{RegimeError, csv_field, points, proportion, successes};
-use naps_experiment::stats::{Proportion, Z95};
 use crate::MissionRow;
+use naps_experiment::stats::{Proportion, Z95};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 

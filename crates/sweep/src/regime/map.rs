@@ -2,8 +2,8 @@
 //! ([`cells_csv`]); the file that names the rows ([`MapSpec`], `fixtures/regime/*.map.toml`).
 
 use super::{RegimeError, csv_field, paired, points, proportion, read_missions, successes};
-use naps_experiment::stats::{PairedComparison, Proportion, Z95};
 use crate::MissionRow;
+use naps_experiment::stats::{PairedComparison, Proportion, Z95};
 use serde::Deserialize;
 use std::fmt::Write as _;
 

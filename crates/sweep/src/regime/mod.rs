@@ -26,8 +26,8 @@
 //!
 //! The CLI's `naps regime` writes these files; docs/REGIME.md reads them.
 
-use naps_experiment::stats::{PairedComparison, Proportion};
 use crate::{MissionRow, SweepError, parse_missions_csv};
+use naps_experiment::stats::{PairedComparison, Proportion};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
