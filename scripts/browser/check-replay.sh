@@ -65,7 +65,8 @@ done
 # The active plan (mission.plan = "active"): the planner's candidate legs at every decision.
 printf '[mission]\nplan = "active"\n' >"$tmp/active.toml"
 "$bin" mission --seed 1 --mission 0 --scorer naps --config "$tmp/active.toml" --html "$tmp/active.html" --trace "$tmp/active.json" >/dev/null
-if browse "$tmp/active.log" --virtual-time-budget=30000 --dump-dom "file://$tmp/active.html#selftest" >"$tmp/active.dom"; then
+last=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["steps"][-1]["step"])' "$tmp/active.json")
+if browse "$tmp/active.log" --virtual-time-budget=30000 --dump-dom "file://$tmp/active.html#selftest&step=$last" >"$tmp/active.dom"; then
   python3 scripts/browser/check_replay.py dom "$tmp/active.dom" "$tmp/active.json" "$tmp/active.log" || failed=1
 else
   echo "FAIL  active: chromium exited non-zero:"; tail -5 "$tmp/active.log"; failed=1

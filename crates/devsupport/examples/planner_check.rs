@@ -31,7 +31,10 @@ fn main() {
     let scorer = match get("--scorer").as_deref() {
         None | Some("naps") => Scorer::Naps,
         Some("pos") => Scorer::Pos,
-        Some(other) => panic!("--scorer {other}: expected pos or naps"),
+        Some(other) => {
+            eprintln!("error: --scorer {other}: expected pos or naps");
+            std::process::exit(2)
+        }
     };
     let objective = get("--objective").unwrap_or_else(|| "naps".into());
     let reference = !args.iter().any(|a| a == "--no-reference");
