@@ -3,6 +3,8 @@
 //! overriding by key path and fingerprinting.
 
 use crate::error::ConfigError;
+pub use crate::optional::{OPTIONAL_KEYS, OptionalKey};
+pub use crate::planner::{ParticleProposal, PlannerConfig, PlannerObjective};
 use crate::text::printable_line;
 pub use crate::toml_tree::fnv1a64;
 use crate::toml_tree::{Source, format_value, lookup, merge_into, set_leaf, split_path, unknown};
@@ -150,32 +152,6 @@ pub struct EstimatorConfig {
     pub particle_proposal: ParticleProposal,
 }
 
-/// The particle filter's proposal (docs/MODEL.md, "estimator.particle_proposal").
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ParticleProposal {
-    /// The motion model (FastSLAM 1.0).
-    #[default]
-    Motion,
-    /// The motion model conditioned on the scan's matched measurements (FastSLAM 2.0).
-    Measurement,
-}
-
-impl ParticleProposal {
-    /// The TOML spelling.
-    pub const fn as_str(self) -> &'static str {
-        match self {
-            ParticleProposal::Motion => "motion",
-            ParticleProposal::Measurement => "measurement",
-        }
-    }
-
-    /// Whether this is the default, the motion model.
-    pub const fn is_motion(&self) -> bool {
-        matches!(self, ParticleProposal::Motion)
-    }
-}
-
 /// How `P_f` and the negative-information term are computed (docs/MODEL.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -250,53 +226,6 @@ pub struct MissionConfig {
 
 pub use crate::readings::{CreatedFeatures, DEFAULT_GREEDY_BELIEF, GreedyTrigger, NewFeature, NiFactors};
 use crate::readings::{default_greedy_belief, is_default_greedy_belief};
-/// The active planner (`mission.plan = "active"`, docs/MODEL.md "active planning"): every few
-/// steps it chooses one of a few candidate legs by the expected score gaps the tree's own
-/// scorer would add between its live hypotheses, and seeks once the target's decision region
-/// holds `stop_threshold` of the belief. Its keys have no effect on other plans (and are then
-/// left out of [`Config::fingerprint`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlannerConfig {
-    /// The evidence the objective predicts: detections and misses, or detections only.
-    pub objective: PlannerObjective,
-    /// Heading offsets of the candidate legs from the ML heading, degrees.
-    pub headings_deg: Vec<f64>,
-    /// Steps each candidate leg is predicted over.
-    pub leg_steps: usize,
-    /// Steps flown on the chosen leg before the next decision (`<= leg_steps`).
-    pub replan_every: usize,
-    /// Advance per exploring step, metres.
-    pub step_length: f64,
-    /// `τ`: seek once the ML target's decision region holds this much belief.
-    pub stop_threshold: f64,
-    /// Exploring steps before the robot seeks whatever the belief.
-    pub max_explore_steps: usize,
-    /// `M`: at most this many hypotheses (best first) enter the objective.
-    pub max_hypotheses: usize,
-    /// ... and no more than cover this much of the belief.
-    pub mass_cover: f64,
-}
-
-/// What the active planner's objective predicts (docs/MODEL.md, "active planning").
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PlannerObjective {
-    /// Predicted detections and predicted misses (`ln(1 − v̂·P_f)`), as the NAPS scorer counts them.
-    Naps,
-    /// Predicted detections only: the miss terms removed (the ablation of NI in planning).
-    Pos,
-}
-
-impl PlannerObjective {
-    /// The TOML spelling.
-    pub const fn as_str(self) -> &'static str {
-        match self {
-            PlannerObjective::Naps => "naps",
-            PlannerObjective::Pos => "pos",
-        }
-    }
-}
 
 /// The method that computes `P_f` (docs/MODEL.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -617,98 +546,6 @@ pub const TABLES: [(&str, &str); 7] = [
         "planner",
         "The active planner of mission.plan = \"active\" (docs/MODEL.md, active planning; beyond the thesis, §5.2.2).",
     ),
-];
-
-/// A key that may be absent (TOML has no null): its table, name, comment,
-/// and the example value `to_toml_string` shows in a commented-out line when
-/// the key is absent.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct OptionalKey {
-    /// The table, e.g. `world`.
-    pub table: &'static str,
-    /// The key within the table, e.g. `target`.
-    pub key: &'static str,
-    /// The documentation comment, as for [`ConfigKey::comment`].
-    pub comment: &'static str,
-    /// The value shown in the commented-out line, e.g. `5`.
-    pub example: &'static str,
-    /// Whether the key has a default (its `example`), which an absent key
-    /// means and `get_path` reports; `false`: absent means unset.
-    pub defaulted: bool,
-}
-
-impl OptionalKey {
-    /// The dotted path `table.key`.
-    pub fn path(&self) -> String {
-        format!("{}.{}", self.table, self.key)
-    }
-}
-
-/// The keys that may be absent from a configuration, with what their absence means.
-/// The keys with a default (`defaulted`) are written by [`Config::keys`] only
-/// when they differ from it, so that adding one changes no fingerprint.
-pub const OPTIONAL_KEYS: [OptionalKey; 7] = [
-    OptionalKey {
-        table: "world",
-        key: "target",
-        comment: "index k = i·cols + j (row i, column j) of a fixed target feature, 0 <= k < rows·cols; \
-                  absent (the baseline): drawn uniformly per mission [docs/MODEL.md; extension: a fixed target for diagnosis]",
-        example: "5",
-        defaulted: false,
-    },
-    OptionalKey {
-        table: "estimator",
-        key: "new_feature",
-        comment: "\"always\" | \"if_incompatible\": the star branch of a measurement adds a feature always, or only where no \
-                  feature is individually compatible (otherwise it discards the measurement) [choice] docs/MODEL.md: thesis \
-                  §4.1.2 'a new feature in the map'; the base simulator's slam.m adds one only where none is compatible",
-        example: "\"always\"",
-        defaulted: true,
-    },
-    OptionalKey {
-        table: "estimator",
-        key: "particle_proposal",
-        comment: "\"motion\" | \"measurement\": pf / pf_naps draw each pose from the motion model (FastSLAM 1.0) or \
-                  from it conditioned on the scan's matches (FastSLAM 2.0, Montemerlo et al. IJCAI 2003); absent (the \
-                  baseline): the motion model [choice] docs/MODEL.md: the thesis names no filter (§5.2.1)",
-        example: "\"measurement\"",
-        defaulted: true,
-    },
-    OptionalKey {
-        table: "negative_info",
-        key: "factors",
-        comment: "\"per_measurement\" | \"per_sweep\": one miss factor ln(1 − v̂·P_f) per unmatched feature over the union \
-                  of the k sweeps, or one per sweep (λ stays one per measurement; k = 1: the same) [choice] docs/MODEL.md: \
-                  thesis §3.3.1 and Fig. 3-1 'a series of sensor sweeps (one measurement)'; §3.3.3 counts scans",
-        example: "\"per_measurement\"",
-        defaulted: true,
-    },
-    OptionalKey {
-        table: "negative_info",
-        key: "created_features",
-        comment: "\"included\" | \"excluded\": features created during the mission contribute miss terms (from the step \
-                  after their creation), or never [choice] docs/MODEL.md: thesis §3.1 'predicts to observe a feature'; \
-                  Fig. 3-1 counts only a-priori features",
-        example: "\"included\"",
-        defaulted: true,
-    },
-    OptionalKey {
-        table: "mission",
-        key: "greedy_trigger",
-        comment: "\"matched\" | \"belief\": greedy_if_see_target seeks once the ML hypothesis matches the target, or once \
-                  it holds greedy_belief of the belief after matching an a-priori feature [choice] docs/MODEL.md: thesis \
-                  §4.3.3 'if the robot ever thinks it sees the target'; §4.1.1 '90% sure'",
-        example: "\"matched\"",
-        defaulted: true,
-    },
-    OptionalKey {
-        table: "mission",
-        key: "greedy_belief",
-        comment: "with greedy_trigger = \"belief\": the ML hypothesis' share of the belief (softmax of the ranking \
-                  scores) that starts the seek, in (0, 1] [thesis §4.1.1: '90% sure'; docs/MODEL.md]",
-        example: "0.9",
-        defaulted: true,
-    },
 ];
 
 /// The optional key at `path` (`table.key`), if it is one.

@@ -63,6 +63,8 @@ mod compass;
 mod config;
 mod error;
 mod keys;
+mod optional;
+mod planner;
 mod readings;
 pub mod rng;
 mod text;
