@@ -1,6 +1,7 @@
 //! The pictures: a regime map as a heat map ([`heatmap_svg`]) and the compute-matched front
 //! ([`front_svg`]). Deterministic text, like every plot of the crate (`naps_plot::svg`).
 
+use super::first_seen;
 use super::front::FrontPoint;
 use super::map::{Cell, MapSpec};
 use naps_experiment::stats::Z95;
@@ -96,12 +97,7 @@ pub fn heatmap_svg(spec: &MapSpec, cells: &[Cell]) -> String {
 /// The compute-matched front: success [%] (Wilson 95 % bars) against cost per mission, one line
 /// per series through its points in order of the swept value, each point labelled with it.
 pub fn front_svg(title: &str, x_label: &str, front: &[FrontPoint]) -> String {
-    let mut names: Vec<&str> = Vec::new();
-    for p in front {
-        if !names.contains(&p.series.as_str()) {
-            names.push(&p.series);
-        }
-    }
+    let names = first_seen(front.iter().map(|p| p.series.as_str()));
     let x_hi = front.iter().map(|p| p.cost).fold(0.0, f64::max) * 1.08;
     let lo_y = front.iter().map(|p| 100.0 * p.success.wilson(Z95).0).fold(100.0, f64::min);
     let hi_y = front.iter().map(|p| 100.0 * p.success.wilson(Z95).1).fold(0.0, f64::max);

@@ -1,7 +1,7 @@
 //! The compute-matched front: success against cost per mission, and paired differences at
 //! equal cost ([`equal_cost`]; the derivation is in the module essay of [`super`]).
 
-use super::{RegimeError, csv_field, points, proportion, successes};
+use super::{RegimeError, csv_field, first_seen, points, proportion, successes};
 use crate::MissionRow;
 use naps_experiment::stats::{Proportion, Z95};
 use std::collections::BTreeMap;
@@ -147,12 +147,7 @@ impl EqualCost {
 /// same cost (interpolated between the other's two bracketing points; none outside its cost
 /// range).
 pub fn equal_cost(front: &[FrontPoint], origin: &str) -> Result<Vec<EqualCost>, RegimeError> {
-    let mut names: Vec<&str> = Vec::new();
-    for p in front {
-        if !names.contains(&p.series.as_str()) {
-            names.push(&p.series);
-        }
-    }
+    let names = first_seen(front.iter().map(|p| p.series.as_str()));
     let mut out = Vec::new();
     for (ai, a) in front.iter().enumerate() {
         for other in names.iter().filter(|&&n| n != a.series) {

@@ -85,6 +85,18 @@ pub fn points(rows: &[MissionRow]) -> Vec<(usize, String)> {
     seen.into_iter().collect()
 }
 
+/// The distinct values of `names`, in order of first appearance (the series of a sweep or a
+/// front, as they were written).
+pub fn first_seen<'a>(names: impl IntoIterator<Item = &'a str>) -> Vec<&'a str> {
+    let mut out: Vec<&str> = Vec::new();
+    for n in names {
+        if !out.contains(&n) {
+            out.push(n);
+        }
+    }
+    out
+}
+
 /// Success per mission index of one series at one point.
 pub fn successes(rows: &[MissionRow], point: usize, series: &str) -> BTreeMap<u64, bool> {
     rows.iter()
@@ -165,11 +177,8 @@ impl Outcome {
 /// [`Outcome`]. CSV columns: `point,x,series,scorer,n,` then one count per outcome.
 pub fn taxonomy(rows: &[MissionRow]) -> String {
     let mut counts: BTreeMap<(usize, String), (String, String, [u64; 4])> = BTreeMap::new();
-    let mut order: Vec<String> = Vec::new();
+    let order = first_seen(rows.iter().map(|r| r.series.as_str()));
     for r in rows {
-        if !order.contains(&r.series) {
-            order.push(r.series.clone());
-        }
         let e = counts
             .entry((r.point, r.series.clone()))
             .or_insert_with(|| (r.x.clone(), r.record.scorer.name().to_string(), [0; 4]));
@@ -182,8 +191,8 @@ pub fn taxonomy(rows: &[MissionRow]) -> String {
     }
     out.push('\n');
     for (point, _) in points(rows) {
-        for s in &order {
-            if let Some((x, scorer, c)) = counts.get(&(point, s.clone())) {
+        for &s in &order {
+            if let Some((x, scorer, c)) = counts.get(&(point, s.to_string())) {
                 let n: u64 = c.iter().sum();
                 let _ = writeln!(
                     out,
