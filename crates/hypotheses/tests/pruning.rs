@@ -20,14 +20,16 @@ struct RefChild {
     cov: Mat3,
 }
 
-/// Every child of `parents` for one step under the POS scorer: predict,
-/// gate (individual `χ²₂`, joint `χ²_{2k}`), enumerate (measurement by
-/// measurement, features by index, the star last), score
+/// Every child of `parents` for one step under the POS or NAPS scorer:
+/// predict, gate (individual `χ²₂`, joint `χ²_{2k}`), enumerate (measurement
+/// by measurement, features by index, the star last), score
 /// `total.positive(λ)` with `D = distance.apply(d²)` and `N_f` per the
 /// configuration, and the robot pose the Bhattacharyya test compares (the
 /// posterior of the joint innovation, or the prediction for no match) —
-/// the same floating-point operations as the tree, so ranks and poses are
-/// bit-identical.
+/// the same floating-point operations as the tree, so POS ranks and poses
+/// are bit-identical. Under NAPS the rank adds [`reference_c_neg`], which is
+/// computed independently of the tree (see there), so NAPS ranks agree only
+/// to [`NAPS_RANK_TOL`].
 fn reference_children(cfg: &TreeConfig, parents: &[Hypothesis], u: &Pose2, q: &Mat3, scan: &Scan) -> Vec<RefChild> {
     let r = cfg.measurement_noise;
     let ic = chi2_quantile(2, cfg.gate_probability).unwrap();
@@ -62,15 +64,16 @@ fn reference_children(cfg: &TreeConfig, parents: &[Hypothesis], u: &Pose2, q: &M
         for assignment in assignments {
             let pairings: Vec<Pairing> =
                 assignment.iter().zip(zs).filter_map(|(a, z)| a.map(|feature| Pairing { feature, z: *z })).collect();
-            let (d2, robot, cov) = if pairings.is_empty() {
-                (0.0, state.robot(), state.robot_cov())
+            let (d2, robot, cov, posterior) = if pairings.is_empty() {
+                (0.0, state.robot(), state.robot_cov(), None)
             } else {
                 let ji = state.joint_innovation(&pairings, &r).unwrap();
                 if ji.mahalanobis_sq() > chi2_quantile(2 * pairings.len(), cfg.gate_probability).unwrap() {
                     continue;
                 }
                 let (pose, cov) = ji.posterior_view(&state).unwrap().robot();
-                (ji.mahalanobis_sq(), Pose2::new(pose.x, pose.y, wrap_angle(pose.theta)), cov)
+                let posterior = (cfg.scorer == Scorer::Naps).then(|| state.updated_copy(&ji).unwrap());
+                (ji.mahalanobis_sq(), Pose2::new(pose.x, pose.y, wrap_angle(pose.theta)), cov, posterior)
             };
             let matches = pairings
                 .iter()
@@ -84,12 +87,48 @@ fn reference_children(cfg: &TreeConfig, parents: &[Hypothesis], u: &Pose2, q: &M
                     counted && (cfg.match_reward == MatchReward::PerMatch || first)
                 })
                 .count() as u32;
-            let terms = ScoreTerms { mahalanobis: cfg.distance.apply(d2), matches, negative: 0.0 };
-            let rank = p.total().plus(&terms).positive(cfg.match_weight);
+            let negative = match cfg.scorer {
+                Scorer::Naps => reference_c_neg(cfg, p, posterior.as_ref().unwrap_or(&state), &assignment),
+                _ => 0.0,
+            };
+            let terms = ScoreTerms { mahalanobis: cfg.distance.apply(d2), matches, negative };
+            let total = p.total().plus(&terms);
+            let rank = match cfg.scorer {
+                Scorer::Naps => total.naps(cfg.match_weight),
+                _ => total.positive(cfg.match_weight),
+            };
             out.push(RefChild { parent: pi, assignment, rank, robot, cov });
         }
     }
     out
+}
+
+/// How far a NAPS rank of the reference may be from the tree's: per
+/// feature `|d ln(1 − v̂P)/dP|·δP` with `δP` the tree's quadrature tolerance
+/// (1e-10, `TREE_TOL`) plus the reference's (1e-12) plus the posterior read
+/// from the updated state instead of the tree's `PosteriorView` (~1e-15
+/// relative, taken as 1e-10); with `v̂ ≤ 1`, `P ≤ 0.99` here and at most 6
+/// features, 6·100·3e-10 < 1e-6. Two steps add two such errors.
+const NAPS_RANK_TOL: f64 = 1e-6;
+
+/// `C_neg` of a child from scratch, without the tree: for every feature of
+/// the parent that the child's assignment leaves unmatched, the robot–feature
+/// marginal of the child's posterior (the prediction for no match), its
+/// relative Gaussian, `P_f` by the exact quadrature at 1e-12 over the
+/// configured sector, and `ln(1 − v̂·P_f)` with the parent's `v̂`, floored as
+/// the model floors it (`ln_miss`).
+fn reference_c_neg(cfg: &TreeConfig, parent: &Hypothesis, posterior: &SlamState, assignment: &[Option<usize>]) -> f64 {
+    let ex = Exact::new(1e-12).unwrap();
+    let mut c_neg = 0.0;
+    for (f, info) in parent.features().iter().enumerate() {
+        if assignment.contains(&Some(f)) {
+            continue;
+        }
+        let (mean, cov) = posterior.robot_feature_marginal(f).unwrap();
+        let p = ex.estimate(&relative_gaussian(&mean, &cov), &cfg.sector).unwrap().value;
+        c_neg += ln_miss(info.visibility, p, cfg.negative_info.min_miss_probability);
+    }
+    c_neg
 }
 
 /// What the brute-force pruning keeps, in rank order, and its counts.
@@ -135,12 +174,31 @@ fn reference_prune(cfg: &TreeConfig, children: &[RefChild]) -> Pruned {
 }
 
 /// One step of `tree` against the brute force: the same survivors in the
-/// same order (rank to the bit, associations, parent), the same counts.
-fn step_against_reference(tree: &mut HypothesisTree, u: &Pose2, q: &Mat3, scan: &Scan) -> (Vec<RefChild>, Pruned) {
+/// same order (rank to the bit under POS, to [`NAPS_RANK_TOL`] under NAPS;
+/// associations, parent), the same counts. `None` (NAPS only): the step was
+/// taken but not compared, because two reference ranks, or a rank and the
+/// minimum score, are closer than twice the tolerance — there the order is
+/// decided by rounding, which the reference does not share with the tree.
+fn step_against_reference(
+    tree: &mut HypothesisTree,
+    u: &Pose2,
+    q: &Mat3,
+    scan: &Scan,
+) -> Option<(Vec<RefChild>, Pruned)> {
     let parents = tree.hypotheses().to_vec();
     let step = tree.step_count() + 1;
     let cfg = tree.config().clone();
     let children = reference_children(&cfg, &parents, u, q, scan);
+    let tol = if cfg.scorer == Scorer::Naps { NAPS_RANK_TOL } else { 0.0 };
+    if tol > 0.0 {
+        let mut ranks: Vec<f64> = children.iter().map(|c| c.rank).collect();
+        ranks.sort_by(f64::total_cmp);
+        let tie = ranks.windows(2).any(|w| w[1] - w[0] < 2.0 * tol);
+        if tie || ranks.iter().any(|r| (r - cfg.min_score).abs() < 2.0 * tol) {
+            tree.step(u, q, scan).unwrap();
+            return None;
+        }
+    }
     let expected = reference_prune(&cfg, &children);
     let report = tree.step(u, q, scan).unwrap();
     let d = report.diagnostics;
@@ -153,7 +211,11 @@ fn step_against_reference(tree: &mut HypothesisTree, u: &Pose2, q: &Mat3, scan: 
     assert_eq!(tree.hypotheses().len(), expected.kept.len());
     for (h, &k) in tree.hypotheses().iter().zip(&expected.kept) {
         let c = &children[k];
-        assert_eq!(h.rank_score(), c.rank, "rank");
+        if tol == 0.0 {
+            assert_eq!(h.rank_score(), c.rank, "rank");
+        } else {
+            assert!((h.rank_score() - c.rank).abs() <= tol, "rank {} vs the reference {}", h.rank_score(), c.rank);
+        }
         let n_parent = parents[c.parent].features().len();
         let mut stars = 0;
         let want: Vec<Association> = c
@@ -170,7 +232,7 @@ fn step_against_reference(tree: &mut HypothesisTree, u: &Pose2, q: &Mat3, scan: 
         assert_eq!(h.associations_at(step).unwrap(), &want[..]);
         assert!(std::ptr::eq(parent_of(h, &parents, step), &parents[c.parent]), "parent");
     }
-    (children, expected)
+    Some((children, expected))
 }
 
 /// The children of one step from a fresh tree, with the pose Bhattacharyya
@@ -262,8 +324,8 @@ fn bhattacharyya_prunes_just_above_the_threshold_and_keeps_just_below() {
         println!("{what}: at {hi:.15} BC {bc_above:.17} / {bc_below:.17} around χ_B = {chi_b}");
         assert!(bc_above > chi_b && bc_below <= chi_b && bc_above - bc_below < 1e-11, "{what}");
         let n_prior = above.ml().features().len();
-        let (_, pruned) = step_against_reference(&mut above, &Pose2::identity(), q, &scan_above);
-        let (_, kept) = step_against_reference(&mut below, &Pose2::identity(), q, &scan_below);
+        let (_, pruned) = step_against_reference(&mut above, &Pose2::identity(), q, &scan_above).unwrap();
+        let (_, kept) = step_against_reference(&mut below, &Pose2::identity(), q, &scan_below).unwrap();
         let mut stars = 0;
         let want: Vec<Association> = lower
             .iter()
@@ -291,6 +353,29 @@ fn bhattacharyya_prunes_just_above_the_threshold_and_keeps_just_below() {
 /// shortcut that ever disagreed with it would show as a different survivor.
 #[test]
 fn pruning_matches_a_brute_force_on_random_small_trees() {
+    let (near, _, skipped) = random_trees_against_reference(Scorer::Pos, 512, 0xB0A7D);
+    assert!(near > 20, "the random trees test the threshold itself");
+    assert_eq!(skipped, 0, "POS ranks are bit-identical: no step is skipped");
+}
+
+/// The same brute force under NAPS (the audit's request: NAPS pruning was
+/// compared only with itself, lazy against eager). The reference ranks add
+/// `C_neg` recomputed without the tree ([`reference_c_neg`]), so the
+/// ordering, the minimum score, Bhattacharyya and the cap are checked on
+/// scores that include negative information; steps whose reference ranks
+/// nearly tie are taken but not compared, and must stay rare (< 5 % of the
+/// 512 × 2 steps: a tie needs two children whose scores agree to 2e-6).
+#[test]
+fn naps_pruning_matches_a_brute_force_on_random_small_trees() {
+    let (near, compared, skipped) = random_trees_against_reference(Scorer::Naps, 512, 0x7A95);
+    assert!(near > 20, "the random trees test the threshold itself");
+    assert!(skipped * 20 < compared + skipped, "{skipped} of {} steps skipped as near-ties", compared + skipped);
+}
+
+/// `cases` random two-step trees under `scorer`, each step checked by
+/// [`step_against_reference`]: (child pairs within 10 % of `χ_B`, steps
+/// compared, steps skipped as near-ties).
+fn random_trees_against_reference(scorer: Scorer, cases: u32, seed: u64) -> (usize, usize, usize) {
     let strategy = (
         proptest::collection::vec((6.0..18.0f64, -5.0..5.0f64, 0.2..1.0f64), 3..=6),
         proptest::collection::vec((0usize..6, -0.6..0.6f64, -0.6..0.6f64), 1..=3),
@@ -298,8 +383,9 @@ fn pruning_matches_a_brute_force_on_random_small_trees() {
         (0.3..3.0f64, 0.3..3.0f64, 0.005..0.05f64),
         (1usize..=6, 0.05..0.99f64, -10.0..30.0f64, any::<bool>(), any::<bool>()),
     );
-    let mut runner = TestRunner::new(fixed(512, 0xB0A7D));
+    let mut runner = TestRunner::new(fixed(cases, seed));
     let (pairs_near, total_bc) = (std::cell::Cell::new(0usize), std::cell::Cell::new(0usize));
+    let (compared, skipped) = (std::cell::Cell::new(0usize), std::cell::Cell::new(0usize));
     runner
         .run(&strategy, |(fs, z1, z2, (sx, sy, st), (h, chi_b, min_score, squared, per_feature))| {
             let prior: Vec<Gaussian2> = fs.iter().map(|&(x, y, s)| iso(x, y, s)).collect();
@@ -307,7 +393,7 @@ fn pruning_matches_a_brute_force_on_random_small_trees() {
                 let f = prior[k % prior.len()].mean;
                 observe(pose, &Vec2::new(f[0] + dx, f[1] + dy))
             };
-            let mut cfg = common::config(Scorer::Pos, exact(), common::noise());
+            let mut cfg = common::config(scorer, exact(), common::noise());
             cfg.max_hypotheses = h;
             cfg.bhattacharyya_threshold = chi_b;
             cfg.min_score = min_score;
@@ -323,7 +409,11 @@ fn pruning_matches_a_brute_force_on_random_small_trees() {
                 ),
             ];
             for (u, scan) in &steps {
-                let (children, _) = step_against_reference(&mut tree, u, &q, scan);
+                let Some((children, _)) = step_against_reference(&mut tree, u, &q, scan) else {
+                    skipped.set(skipped.get() + 1);
+                    continue;
+                };
+                compared.set(compared.get() + 1);
                 for (i, a) in children.iter().enumerate() {
                     for b in &children[..i] {
                         let bc = bhattacharyya_coefficient_pose(&a.robot, &a.cov, &b.robot, &b.cov).unwrap();
@@ -337,8 +427,14 @@ fn pruning_matches_a_brute_force_on_random_small_trees() {
             Ok(())
         })
         .unwrap();
-    println!("{} of {} child pairs within 10 % of χ_B", pairs_near.get(), total_bc.get());
-    assert!(pairs_near.get() > 20, "the random trees test the threshold itself");
+    println!(
+        "{scorer:?}: {} of {} child pairs within 10 % of χ_B; {} steps compared, {} skipped as near-ties",
+        pairs_near.get(),
+        total_bc.get(),
+        compared.get(),
+        skipped.get()
+    );
+    (pairs_near.get(), compared.get(), skipped.get())
 }
 
 /// The shortcut's bound through the public Gaussian functions: for any two
@@ -419,7 +515,7 @@ fn the_minimum_score_keeps_exactly_the_best_child() {
         pose = pose.compose(&u);
         let scan = Scan::new(vec![observe(&pose, &Vec2::new(10.1, 0.1)), observe(&pose, &Vec2::new(12.0, 2.8))]);
         let before = tree.diagnostics().min_score_prunes;
-        let (children, expected) = step_against_reference(&mut tree, &u, &q, &scan);
+        let (children, expected) = step_against_reference(&mut tree, &u, &q, &scan).unwrap();
         assert!(children.len() >= 3, "several children: {}", children.len());
         assert_eq!(tree.hypotheses().len(), 1);
         let best = children.iter().map(|c| c.rank).fold(f64::NEG_INFINITY, f64::max);
@@ -469,7 +565,7 @@ fn chi_b_one_keeps_children_whose_poses_are_identical() {
     let (a, b) = (get(0), get(1));
     assert_eq!((a.robot, a.cov, a.rank), (b.robot, b.cov, b.rank), "twins");
     assert_eq!(bhattacharyya_coefficient_pose(&a.robot, &a.cov, &b.robot, &b.cov).unwrap(), 1.0);
-    let (_, expected) = step_against_reference(&mut tree, &Pose2::identity(), &q, &scan);
+    let (_, expected) = step_against_reference(&mut tree, &Pose2::identity(), &q, &scan).unwrap();
     assert_eq!(expected.bhattacharyya, 0);
     for f in 0..2 {
         assert!(
@@ -526,7 +622,7 @@ fn pruning_matches_the_brute_force_where_the_shortcut_bound_is_tight() {
             tight.set(tight.get() + 1);
             cfg.bhattacharyya_threshold = pairs[pick % pairs.len()] * (1.0 - 10f64.powf(log_eps));
             let mut tree = HypothesisTree::new(cfg.clone(), Pose2::identity(), &robot_cov, &prior).unwrap();
-            let (_, expected) = step_against_reference(&mut tree, &Pose2::identity(), &Mat3::zeros(), &scan);
+            let (_, expected) = step_against_reference(&mut tree, &Pose2::identity(), &Mat3::zeros(), &scan).unwrap();
             merged.set(merged.get() + usize::from(expected.bhattacharyya > 0));
             Ok(())
         })

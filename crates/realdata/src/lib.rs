@@ -101,6 +101,7 @@ pub enum RealEstimator {
     /// Known association (reads the barcodes).
     Known,
     /// Dead reckoning.
+    #[serde(rename = "dr")]
     DeadReckoning,
     /// Nearest neighbour.
     Nn,

@@ -53,6 +53,7 @@ pub struct Summary {
     /// Runs.
     pub runs: u64,
     /// Final-ML association counts, pooled.
+    #[serde(rename = "final")]
     pub final_: Counts,
     /// Online association counts, pooled.
     pub online: Counts,

@@ -85,6 +85,7 @@ impl Counts {
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct RunScore {
     /// Associations of the final ML hypothesis' history.
+    #[serde(rename = "final")]
     pub final_: Counts,
     /// Associations of the ML hypothesis at each frame.
     pub online: Counts,
