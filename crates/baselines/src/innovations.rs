@@ -201,7 +201,7 @@ impl Innovations for MatrixPrediction {
                 }
             }
         }
-        small::mahalanobis_sq(&mut s, &mut nu, k2).map_err(|(pivot, value)| BaselineError::NotPositiveDefinite {
+        small::mahalanobis_sq(&s, &mut nu, k2).map_err(|(pivot, value)| BaselineError::NotPositiveDefinite {
             what: "joint innovation covariance S_J",
             pivot,
             value,

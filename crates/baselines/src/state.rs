@@ -81,21 +81,6 @@ impl Measurement {
     }
 }
 
-/// Checks the measurement noise ([`MeasurementNoise`], `naps_geometry`'s):
-/// finite, `R` exactly symmetric, `c` finite.
-fn check_noise(noise: &MeasurementNoise) -> Result<(), BaselineError> {
-    check_finite("measurement noise", noise.r.as_slice())?;
-    check_finite("measurement noise growth", &[noise.range_per_metre])?;
-    if noise.r[(0, 1)] != noise.r[(1, 0)] {
-        return Err(BaselineError::Invalid {
-            what: "measurement noise asymmetry",
-            value: noise.r[(0, 1)] - noise.r[(1, 0)],
-            rule: "must be symmetric",
-        });
-    }
-    Ok(())
-}
-
 /// The innovations of a scan against a `SlamState`: for each distinct sensor
 /// mount, every feature's predicted measurement
 /// (`SlamState::predict_measurement_mounted`, `R` at the feature's predicted
@@ -118,7 +103,7 @@ impl<'a> StatePrediction<'a> {
     /// [`BaselineError::NonFinite`] for a non-finite measurement, mount or
     /// noise; [`BaselineError::Invalid`] for an asymmetric `R`.
     pub fn new(state: &'a SlamState, scan: &'a [Measurement], noise: &MeasurementNoise) -> Result<Self, BaselineError> {
-        check_noise(noise)?;
+        noise.validate()?;
         let mut mounts: Vec<Pose2> = Vec::new();
         let mut site = Vec::with_capacity(scan.len());
         for m in scan {

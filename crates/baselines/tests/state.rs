@@ -276,9 +276,18 @@ fn bad_inputs_are_errors_with_their_values() {
     let err = StatePrediction::new(&state, &nan_mount, &noise()).unwrap_err();
     assert!(matches!(err, BaselineError::NonFinite { what: "sensor mount", .. }), "{err}");
     let skew = MeasurementNoise::constant(Mat2::new(1.0, 0.1, 0.0, 1.0));
-    assert!(matches!(StatePrediction::new(&state, &scan, &skew), Err(BaselineError::Invalid { .. })));
+    // The noise is checked by `MeasurementNoise::validate`, its one check (the tree and the particle filter call it too).
+    let asymmetric = naps_geometry::GeometryError::OutOfRange {
+        what: "noise.r asymmetry (r[0][1] − r[1][0])",
+        value: 0.1,
+        rule: "must be 0 (R symmetric)",
+    };
+    assert!(matches!(StatePrediction::new(&state, &scan, &skew), Err(BaselineError::Geometry(e)) if e == asymmetric));
     let nan_noise = MeasurementNoise { r: noise().r, range_per_metre: f64::NAN };
-    assert!(matches!(StatePrediction::new(&state, &scan, &nan_noise), Err(BaselineError::NonFinite { .. })));
+    assert!(matches!(
+        StatePrediction::new(&state, &scan, &nan_noise),
+        Err(BaselineError::Geometry(naps_geometry::GeometryError::NonFinite { what: "noise.range_per_metre", .. }))
+    ));
 
     let prediction = StatePrediction::new(&state, &scan, &noise()).unwrap();
     let err = prediction.joint_innovation(&[None, None]).unwrap_err();

@@ -84,6 +84,14 @@ pub use stamp::StateStamp;
 pub use state::SlamState;
 pub use validate::{PSD_TOLERANCE, SYMMETRY_TOLERANCE};
 
+/// The dense kernels of the innovation tests — Cholesky factor, forward
+/// substitution, the closed-form 2×2 distance — public so that another
+/// estimator gates with the same floating-point operations as the tree
+/// (`naps-baselines` does) instead of a copy of them.
+pub mod kernels {
+    pub use crate::small::{cholesky, forward_substitute, mahalanobis_sq_2x2};
+}
+
 /// faer, whose `MatRef` is the joint covariance ([`SlamState::covariance`],
 /// [`SlamState::from_joint`]).
 pub use faer;

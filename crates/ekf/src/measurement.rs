@@ -44,16 +44,9 @@ impl PredictedMeasurement {
     pub fn mahalanobis_sq(&self, z: &RangeBearing) -> Result<f64, EkfError> {
         let nu = self.innovation(z);
         let (a, b, c) = (self.s[(0, 0)], self.s[(0, 1)], self.s[(1, 1)]);
-        let det = a * c - b * b;
-        if !(a > 0.0 && det > 0.0) {
-            return Err(EkfError::NotPositiveDefinite {
-                what: "innovation covariance S",
-                pivot: if a > 0.0 { 1 } else { 0 },
-                value: if a > 0.0 { det } else { a },
-                dim: 2,
-            });
-        }
-        Ok((c * nu[0] * nu[0] - 2.0 * b * nu[0] * nu[1] + a * nu[1] * nu[1]) / det)
+        crate::small::mahalanobis_sq_2x2(a, b, c, [nu[0], nu[1]]).map_err(|(pivot, value)| {
+            EkfError::NotPositiveDefinite { what: "innovation covariance S", pivot, value, dim: 2 }
+        })
     }
 }
 

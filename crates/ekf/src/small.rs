@@ -3,7 +3,7 @@
 
 /// The lower Cholesky factor of the symmetric positive-definite `a`
 /// (`n × n`, row-major), or the failing pivot and its value.
-pub(crate) fn cholesky(a: &[f64], n: usize) -> Result<Vec<f64>, (usize, f64)> {
+pub fn cholesky(a: &[f64], n: usize) -> Result<Vec<f64>, (usize, f64)> {
     let mut l = vec![0.0; n * n];
     for j in 0..n {
         let mut d = a[j * n + j];
@@ -27,7 +27,7 @@ pub(crate) fn cholesky(a: &[f64], n: usize) -> Result<Vec<f64>, (usize, f64)> {
 }
 
 /// Solves `L y = b` in place (`L` lower triangular, row-major).
-pub(crate) fn forward_substitute(l: &[f64], n: usize, b: &mut [f64]) {
+pub fn forward_substitute(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
@@ -75,6 +75,18 @@ pub(crate) fn cholesky_inverse(l: &[f64], n: usize) -> Vec<f64> {
         }
     }
     inv
+}
+
+/// `νᵀS⁻¹ν` of a 2×2 symmetric `S = [[a, b], [b, c]]` in closed form, or the
+/// failing pivot and its value (`(0, a)` or `(1, det)`) when `S` is not
+/// positive definite.
+#[inline]
+pub fn mahalanobis_sq_2x2(a: f64, b: f64, c: f64, nu: [f64; 2]) -> Result<f64, (usize, f64)> {
+    let det = a * c - b * b;
+    if !(a > 0.0 && det > 0.0) {
+        return Err(if a > 0.0 { (1, det) } else { (0, a) });
+    }
+    Ok((c * nu[0] * nu[0] - 2.0 * b * nu[0] * nu[1] + a * nu[1] * nu[1]) / det)
 }
 
 #[cfg(test)]

@@ -128,7 +128,7 @@ impl Gaussian2 {
 
     /// The symmetric part of the covariance as `(σ_xx, σ_xy, σ_yy)`.
     #[inline]
-    fn cov_entries(&self) -> (f64, f64, f64) {
+    pub fn cov_entries(&self) -> (f64, f64, f64) {
         (self.cov[(0, 0)], 0.5 * (self.cov[(0, 1)] + self.cov[(1, 0)]), self.cov[(1, 1)])
     }
 

@@ -43,6 +43,7 @@
 
 pub mod footprint;
 pub mod gaussian;
+mod noise;
 mod pose;
 pub mod sensor;
 pub mod unicycle;

@@ -74,6 +74,21 @@ impl Pose2 {
         Self::new(delta * phi.cos(), delta * phi.sin(), phi)
     }
 
+    /// The step that steers this pose toward `goal`: turn toward it, by at
+    /// most `max_turn`, then advance by the distance to it, at most
+    /// `max_step` ([`Pose2::turn_then_advance`]); the identity at the goal.
+    /// The mission loop steers its ML pose with it, and the active planner
+    /// predicts its legs with the same call.
+    pub fn steer_toward(&self, goal: &Vec2, max_turn: f64, max_step: f64) -> Self {
+        let d = goal - self.position();
+        let dist = d.norm();
+        if dist == 0.0 {
+            return Self::identity();
+        }
+        let phi = wrap_angle(d[1].atan2(d[0]) - self.theta).clamp(-max_turn, max_turn);
+        Self::turn_then_advance(phi, dist.min(max_step))
+    }
+
     /// The pose as a vector `(x, y, θ)`.
     #[inline]
     pub fn to_vector(&self) -> Vec3 {

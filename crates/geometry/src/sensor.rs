@@ -24,6 +24,7 @@
 //! frame ([`Sector`]).
 
 use crate::gaussian::Gaussian2;
+pub use crate::noise::MeasurementNoise;
 use crate::{GeometryError, Mat2, Mat2x3, Pose2, Vec2, wrap_angle};
 use std::f64::consts::PI;
 
@@ -734,40 +735,5 @@ mod tests {
                 assert!(d <= b + 1e-12 && d >= b - slack(PI), "({x}, {y}) in [{lo}, {hi}]: {d} vs {b}");
             }
         }
-    }
-}
-
-/// The measurement noise of a range–bearing sensor: `R`, with the range
-/// variance growing with range, `σ_r(ρ)² = R_rr + (c·ρ)²`. The one place of
-/// this formula: the tree (`TreeConfig::noise_at`), the single-hypothesis
-/// baselines and the particle filter all evaluate it here. For gating, `ρ` is
-/// the distance from the sensor to the feature's mean; for a new feature, the
-/// measured range. Each consumer validates it against its own error type.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MeasurementNoise {
-    /// `R` at range 0: the covariance of `(range, bearing)`, m², rad².
-    pub r: Mat2,
-    /// `c`, metres of range σ per metre of range (0: constant `R`).
-    pub range_per_metre: f64,
-}
-
-impl MeasurementNoise {
-    /// A constant `R`.
-    #[inline]
-    pub const fn constant(r: Mat2) -> Self {
-        MeasurementNoise { r, range_per_metre: 0.0 }
-    }
-
-    /// `R` at range `range`: `R` with `(c·range)²` added to the range variance
-    /// (exactly `R` when `c = 0`).
-    #[inline]
-    pub fn at(&self, range: f64) -> Mat2 {
-        let c = self.range_per_metre;
-        if c == 0.0 {
-            return self.r;
-        }
-        let mut r = self.r;
-        r[(0, 0)] += (c * range) * (c * range);
-        r
     }
 }

@@ -150,7 +150,9 @@ impl HypothesisTree {
     /// [`TreeError::Config`] for inconsistent settings, [`TreeError::Ekf`]
     /// for non-finite inputs or a robot or feature covariance that is not
     /// symmetric positive semi-definite (`naps_ekf::SlamState::new`),
-    /// [`TreeError::NegativeInfo`] when the scan grid cannot be built.
+    /// [`TreeError::NegativeInfo`] when the scan grid cannot be built,
+    /// [`TreeError::Geometry`] for a measurement noise that breaks
+    /// `MeasurementNoise::validate`.
     pub fn new(config: TreeConfig, robot: Pose2, robot_cov: &Mat3, prior_map: &[Gaussian2]) -> Result<Self, TreeError> {
         if config.max_hypotheses == 0 {
             return Err(TreeError::Config { field: "max_hypotheses", value: 0.0, rule: "must be >= 1" });
@@ -158,6 +160,8 @@ impl HypothesisTree {
         if config.max_assignments == 0 {
             return Err(TreeError::Config { field: "max_assignments", value: 0.0, rule: "must be >= 1" });
         }
+        naps_geometry::MeasurementNoise { r: config.measurement_noise, range_per_metre: config.range_noise_per_metre }
+            .validate()?;
         let ic_gate = chi2_quantile(2, config.gate_probability)?;
         let ni_gate = chi2_quantile(2, config.negative_info.ellipse_probability)?;
         let filter = match config.negative_info.two_state {

@@ -6,7 +6,7 @@ mod common;
 use common::{diag3, iso, mc, noise};
 use naps_ekf::{Pairing, SlamState};
 use naps_geometry::sensor::observe;
-use naps_geometry::{Gaussian2, Mat3, Pose2, RangeBearing, Sector, Vec2, chi2_quantile};
+use naps_geometry::{Gaussian2, Mat2, Mat3, Pose2, RangeBearing, Sector, Vec2, chi2_quantile};
 use naps_hypotheses::{Association, HypothesisTree, NiMethod, Scan, Scorer, TreeConfig};
 use naps_negative_info::exact::Exact;
 use proptest::prelude::*;
@@ -300,5 +300,22 @@ fn a_scan_with_bad_sweep_indices_is_refused() {
         assert_eq!(err, TreeError::Config { field: "scan.sweeps", value, rule });
         assert_eq!(tree.step_count(), 0, "the tree is unchanged");
         assert_eq!(tree.hypotheses().len(), 1);
+    }
+}
+
+/// The tree checks its measurement noise as the baselines and the particle
+/// filter do (`MeasurementNoise::validate`): a NaN or an asymmetric `R` is an
+/// error at construction, not NaN scores later.
+#[test]
+fn a_broken_measurement_noise_is_refused_at_construction() {
+    let prior = [common::iso(10.0, 0.0, 0.5)];
+    for (r, what) in [
+        (Mat2::new(f64::NAN, 0.0, 0.0, 1e-6), "noise.r"),
+        (Mat2::new(1e-3, 1e-4, 0.0, 1e-6), "noise.r asymmetry (r[0][1] − r[1][0])"),
+    ] {
+        let cfg = common::config(Scorer::Naps, common::mc(), r);
+        let err = HypothesisTree::new(cfg, Pose2::identity(), &common::diag3(0.1, 0.1, 0.01), &prior).unwrap_err();
+        assert!(err.to_string().contains(what), "{err}");
+        assert!(matches!(err, naps_hypotheses::TreeError::Geometry(_)), "{err:?}");
     }
 }

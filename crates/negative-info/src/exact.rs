@@ -121,8 +121,9 @@
 //! anyway. A line through the apex loses the mass within ~`√ε/tan α` of the
 //! apex, where the wedge is narrower than the blur.
 
-use crate::{FootprintProbability, NiError, cov_entries, is_finite_gaussian};
-use naps_geometry::{Footprint, Gaussian2, Sector};
+use crate::NiError;
+pub(crate) use naps_geometry::gaussian::diff_of_products;
+use naps_geometry::{Gaussian2, Sector};
 use statrs::function::erf::{erf, erfc};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -327,34 +328,6 @@ impl Exact {
 /// of it is neglected.
 pub const FAR_LEVEL: f64 = 55.262_042_231_857_1;
 
-impl FootprintProbability for Exact {
-    /// [`Exact::estimate`]'s value; an invalid Gaussian gives 0.
-    fn probability(&self, g: &Gaussian2, sector: &Sector) -> f64 {
-        self.estimate(g, sector).map_or(0.0, |e| e.value)
-    }
-
-    /// 0 when the [`FAR_LEVEL`] ellipse misses the footprint; else
-    /// [`Exact::estimate`] for one sector, [`crate::swept::union_estimate`]
-    /// for several sweeps.
-    fn swept_probability(&self, g: &Gaussian2, footprint: &Footprint) -> f64 {
-        if !footprint.ellipse_meets(g, FAR_LEVEL) {
-            return 0.0;
-        }
-        match footprint.as_single() {
-            Some(sector) => self.probability(g, sector),
-            None => crate::swept::union_estimate(self, g, footprint).map_or(0.0, |e| e.value),
-        }
-    }
-
-    fn negligible_beyond(&self) -> Option<f64> {
-        Some(FAR_LEVEL)
-    }
-
-    fn name(&self) -> &str {
-        "exact"
-    }
-}
-
 /// The radial integral `I(b)` of the module docs for one (regularised)
 /// Gaussian, held in its eigenframe: `Σ = R(φ)·diag(λ₁, λ₂)·R(φ)ᵀ` and
 /// `p = R(φ)ᵀμ`. With `β = b − φ`,
@@ -399,7 +372,8 @@ impl RadialIntegral {
     /// The same for a Gaussian given by its covariance entries (for tests).
     #[cfg(test)]
     fn from_cov(sxx: f64, sxy: f64, syy: f64, mx: f64, my: f64, range: f64) -> Self {
-        let (l1, _) = eigenvalues(sxx, sxy, syy);
+        let g = Gaussian2::new_unchecked(naps_geometry::Vec2::zeros(), naps_geometry::Mat2::new(sxx, sxy, sxy, syy));
+        let (l1, _) = g.eigenvalues();
         let l2 = diff_of_products(sxx, syy, sxy, sxy) / l1;
         let phi = 0.5 * (2.0 * sxy).atan2(sxx - syy);
         let (sp, cp) = phi.sin_cos();
@@ -463,11 +437,11 @@ pub(crate) fn checked_entries(g: &Gaussian2) -> Result<(f64, f64, f64, f64), NiE
         mean: [g.mean[0], g.mean[1]],
         cov: [g.cov[(0, 0)], g.cov[(0, 1)], g.cov[(1, 0)], g.cov[(1, 1)]],
     };
-    if !is_finite_gaussian(g) {
+    if !g.is_finite() {
         return Err(invalid("non-finite entries"));
     }
-    let (sxx, sxy, syy) = cov_entries(g);
-    let (l1, l2) = eigenvalues(sxx, sxy, syy);
+    let (sxx, sxy, syy) = g.cov_entries();
+    let (l1, l2) = g.eigenvalues();
     let scale = sxx.abs() + syy.abs();
     if l2 < -1e-9 * scale || sxx < -1e-9 * scale || syy < -1e-9 * scale {
         return Err(invalid("covariance not positive semi-definite"));
@@ -485,23 +459,6 @@ pub(crate) fn erf_diff(x: f64, y: f64) -> f64 {
     } else {
         erf(y) - erf(x)
     }
-}
-
-/// `a·b − c·d` with one rounding error (Kahan's algorithm with fused multiply–add).
-#[inline]
-pub(crate) fn diff_of_products(a: f64, b: f64, c: f64, d: f64) -> f64 {
-    let w = c * d;
-    let e = (-c).mul_add(d, w);
-    let f = a.mul_add(b, -w);
-    f + e
-}
-
-/// Eigenvalues `(λ_max, λ_min)` of `[[a, b], [b, c]]`.
-#[inline]
-pub(crate) fn eigenvalues(a: f64, b: f64, c: f64) -> (f64, f64) {
-    let m = 0.5 * (a + c);
-    let r = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-    (m + r, m - r)
 }
 
 /// The initial cuts of `[b₀, b₁]` (`[−α, α]` for a sector): its ends,
@@ -716,14 +673,5 @@ mod tests {
             proptest::prop_assert!((adaptive.value - dense).abs() <= 1e-10 + 1e-12,
                 "adaptive {} vs dense {dense} ({} pieces)", adaptive.value, adaptive.intervals);
         }
-    }
-
-    #[test]
-    fn kahan_difference_of_products_is_exact_where_naive_cancels() {
-        // (1 + 2⁻²⁷)² − (1 + 2⁻²⁶) = 2⁻⁵⁴ exactly; the naive product rounds it away.
-        let a = 1.0 + 2f64.powi(-27);
-        let naive = a * a - (1.0 + 2f64.powi(-26));
-        assert_eq!(diff_of_products(a, a, 1.0 + 2f64.powi(-26), 1.0), 2f64.powi(-54));
-        assert_ne!(naive, 2f64.powi(-54));
     }
 }

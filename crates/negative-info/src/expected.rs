@@ -99,11 +99,9 @@
 //!   the union of the sweeps.
 
 use crate::detection::DetectionTable;
-use crate::exact::{
-    AnnularSector, Exact, ExactEstimate, FAR_LEVEL, MIN_TOLERANCE, checked_entries, eigenvalues, erf_diff,
-};
+use crate::exact::{AnnularSector, Exact, ExactEstimate, FAR_LEVEL, MIN_TOLERANCE, checked_entries, erf_diff};
 use crate::monte_carlo::MonteCarlo;
-use crate::{FootprintProbability, NiError, is_finite_gaussian};
+use crate::{FootprintProbability, NiError};
 use naps_geometry::{Footprint, Gaussian2, Mat2, Sector, Vec2};
 use std::f64::consts::{PI, SQRT_2};
 
@@ -172,7 +170,7 @@ impl ExpectedDetection {
     /// ([`ExpectedDetection::negligible_beyond`]) misses the sector. What the
     /// adapter [`DetectionFootprint`] returns.
     pub fn expected_in(&self, table: &DetectionTable, g: &Gaussian2, sector: &Sector) -> f64 {
-        if !is_finite_gaussian(g) {
+        if !g.is_finite() {
             return 0.0;
         }
         // Monte Carlo's own gate is against the support clipped to the
@@ -208,7 +206,7 @@ impl ExpectedDetection {
     }
 
     fn evaluate(&self, table: &DetectionTable, g: &Gaussian2, window: &Window) -> f64 {
-        if !is_finite_gaussian(g) {
+        if !g.is_finite() {
             return 0.0;
         }
         let value = match self {
@@ -227,7 +225,7 @@ fn exact_cells(
     g: &Gaussian2,
     window: &Window,
 ) -> Result<ExactEstimate, NiError> {
-    let (sxx, sxy, syy, _) = checked_entries(g)?;
+    let (_, _, _, l_max) = checked_entries(g)?;
     let (r_max, b_min, b_max) = window.bounds();
     let cells: Vec<(AnnularSector, f64)> = table
         .nonzero_cells()
@@ -240,7 +238,7 @@ fn exact_cells(
         .collect();
     let tol = (exact.effective_tolerance() / cells.len().max(1) as f64).max(MIN_TOLERANCE);
     let per_cell = Exact { tolerance: tol };
-    let lambda_max = eigenvalues(sxx, sxy, syy).0.max(0.0);
+    let lambda_max = l_max.max(0.0);
     let mut out = ExactEstimate { value: 0.0, error: 0.0, intervals: 0, converged: true };
     for (cell, v) in &cells {
         let d = distance_to_cell(&g.mean, cell);
@@ -397,7 +395,7 @@ impl WhitenedGrid {
 
     /// `Σ_i w_i Σ_j w_j f(μ + L·(x_i, x_j))` (0 for a non-finite Gaussian).
     pub fn sum(&self, g: &Gaussian2, f: impl Fn(f64, f64) -> f64) -> f64 {
-        if !is_finite_gaussian(g) {
+        if !g.is_finite() {
             return 0.0;
         }
         let l = g.cholesky_psd();
@@ -417,7 +415,7 @@ impl FootprintProbability for WhitenedGrid {
     /// The grid's own quadrature of the sector's indicator; 0 when the `2k²`
     /// ellipse misses the sector.
     fn probability(&self, g: &Gaussian2, sector: &Sector) -> f64 {
-        if !is_finite_gaussian(g) || !sector.ellipse_meets(g, self.level()) {
+        if !g.is_finite() || !sector.ellipse_meets(g, self.level()) {
             return 0.0;
         }
         let p = self.sum(g, |x, y| if sector.contains_local(&Vec2::new(x, y)) { 1.0 } else { 0.0 });
@@ -429,7 +427,7 @@ impl FootprintProbability for WhitenedGrid {
         if let Some(sector) = footprint.as_single() {
             return self.probability(g, sector);
         }
-        if !is_finite_gaussian(g) || !footprint.ellipse_meets(g, self.level()) {
+        if !g.is_finite() || !footprint.ellipse_meets(g, self.level()) {
             return 0.0;
         }
         let p = self.sum(g, |x, y| if footprint.contains_local(&Vec2::new(x, y)) { 1.0 } else { 0.0 });

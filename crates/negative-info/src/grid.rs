@@ -34,8 +34,8 @@
 //! `v̂ = (d_f + n₀·v_ap)/(ŝ_f + n₀)`; `n₀` (`grid_prior_scans`) is a
 //! **\[choice\]** of the configuration, and `n₀ = 0` gives the literal (3.18).
 
+use crate::NiError;
 use crate::visibility::clamp_unit;
-use crate::{NiError, cov_entries, is_finite_gaussian};
 use naps_geometry::{Footprint, Gaussian2, Pose2, Sector, Vec2, wrap_angle};
 use statrs::function::beta::checked_beta_reg;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -315,12 +315,12 @@ impl ScanGrid {
     /// (0 outside the grid).
     #[inline]
     fn weighted_count_by(&self, g: &Gaussian2, k: f64, count: impl Fn(i64, i64) -> u16) -> f64 {
-        if !is_finite_gaussian(g) {
+        if !g.is_finite() {
             return 0.0;
         }
         // The fallback: the count of the cell containing the mean (0 outside the grid).
         let point_read = || self.cell_index(&g.mean).map_or(0.0, |(i, j)| f64::from(count(i as i64, j as i64)));
-        let (sxx, _, syy) = cov_entries(g);
+        let (sxx, _, syy) = g.cov_entries();
         if !(k > 0.0 && k.is_finite() && sxx >= 0.0 && syy >= 0.0) {
             return point_read();
         }

@@ -302,20 +302,3 @@ impl<T: FootprintProbability + ?Sized> FootprintProbability for Box<T> {
         (**self).name()
     }
 }
-
-/// The symmetric part of a covariance as `(σ_xx, σ_xy, σ_yy)`.
-#[inline]
-pub(crate) fn cov_entries(g: &Gaussian2) -> (f64, f64, f64) {
-    (g.cov[(0, 0)], 0.5 * (g.cov[(0, 1)] + g.cov[(1, 0)]), g.cov[(1, 1)])
-}
-
-/// True when the mean and covariance are all finite.
-#[inline]
-pub(crate) fn is_finite_gaussian(g: &Gaussian2) -> bool {
-    g.mean[0].is_finite()
-        && g.mean[1].is_finite()
-        && g.cov[(0, 0)].is_finite()
-        && g.cov[(0, 1)].is_finite()
-        && g.cov[(1, 0)].is_finite()
-        && g.cov[(1, 1)].is_finite()
-}

@@ -63,7 +63,7 @@
 //! answers "meets" when in doubt (tangency to rounding), the conservative
 //! side for a gate: it only costs a count.
 
-use crate::{FootprintProbability, NiError, cov_entries, is_finite_gaussian};
+use crate::{FootprintProbability, NiError};
 use naps_geometry::footprint::MAX_SWEEPS;
 use naps_geometry::{Footprint, Gaussian2, Sector, Vec2, chi2_quantile};
 use rand::{Rng, SeedableRng};
@@ -173,11 +173,11 @@ impl MonteCarlo {
     /// in the sector, or beyond both straight edges; [`Gate::Undecided`]
     /// leaves the case to the exact ellipse test.
     fn cheap_gate(&self, g: &Gaussian2, sector: &Sector) -> Gate {
-        if !is_finite_gaussian(g) {
+        if !g.is_finite() {
             return Gate::Misses;
         }
         let (mx, my) = (g.mean[0], g.mean[1]);
-        let (sxx, sxy, syy) = cov_entries(g);
+        let (sxx, sxy, syy) = g.cov_entries();
         let half_trace = 0.5 * (sxx + syy);
         let spread = (0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy).sqrt();
         let reach2 = self.gate * (half_trace + spread).max(0.0);
@@ -234,7 +234,7 @@ impl MonteCarlo {
     /// [`Gaussian2::cholesky_psd`]); the loop replicates that test's
     /// arithmetic operation for operation.
     pub fn count_in_sector(&self, g: &Gaussian2, sector: &Sector) -> usize {
-        if !is_finite_gaussian(g) {
+        if !g.is_finite() {
             return 0;
         }
         let l = g.cholesky_psd();
@@ -280,7 +280,7 @@ impl MonteCarlo {
             return false;
         }
         let (mx, my) = (g.mean[0], g.mean[1]);
-        let (sxx, sxy, syy) = cov_entries(g);
+        let (sxx, sxy, syy) = g.cov_entries();
         let lambda = 0.5 * (sxx + syy) + (0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy).sqrt();
         let reach = lambda.max(0.0).sqrt() * self.radius;
         let to_arc = sector.range() - mx.hypot(my);
@@ -348,7 +348,7 @@ impl MonteCarlo {
     /// whose apex is farther than its range plus that (and a rounding
     /// margin) from the mean holds none.
     pub fn count_in_footprint(&self, g: &Gaussian2, footprint: &Footprint) -> usize {
-        if !is_finite_gaussian(g) {
+        if !g.is_finite() {
             return 0;
         }
         let l = g.cholesky_psd();

@@ -38,10 +38,42 @@
 //! quadrature: on a single sector the two agree to their tolerances, which
 //! the tests check, and that is what makes either a reference.
 
-use crate::NiError;
-use crate::exact::{Exact, ExactEstimate, checked_entries, diff_of_products, erf_diff, integrate_adaptive};
+use crate::exact::{Exact, ExactEstimate, FAR_LEVEL, checked_entries, diff_of_products, erf_diff, integrate_adaptive};
+use crate::{FootprintProbability, NiError};
+use naps_geometry::Sector;
 use naps_geometry::{Footprint, Gaussian2};
 use std::f64::consts::{FRAC_PI_2, PI, SQRT_2};
+
+/// The exact method as a [`FootprintProbability`]: here, beside the union
+/// quadrature its swept footprints need, so that `exact.rs` (one sector)
+/// depends on nothing of this module and this module on `exact.rs` only.
+impl FootprintProbability for Exact {
+    /// [`Exact::estimate`]'s value; an invalid Gaussian gives 0.
+    fn probability(&self, g: &Gaussian2, sector: &Sector) -> f64 {
+        self.estimate(g, sector).map_or(0.0, |e| e.value)
+    }
+
+    /// 0 when the [`FAR_LEVEL`] ellipse misses the footprint; else
+    /// [`Exact::estimate`] for one sector, [`union_estimate`]
+    /// for several sweeps.
+    fn swept_probability(&self, g: &Gaussian2, footprint: &Footprint) -> f64 {
+        if !footprint.ellipse_meets(g, FAR_LEVEL) {
+            return 0.0;
+        }
+        match footprint.as_single() {
+            Some(sector) => self.probability(g, sector),
+            None => union_estimate(self, g, footprint).map_or(0.0, |e| e.value),
+        }
+    }
+
+    fn negligible_beyond(&self) -> Option<f64> {
+        Some(FAR_LEVEL)
+    }
+
+    fn name(&self) -> &str {
+        "exact"
+    }
+}
 
 /// The Gaussian mass of the footprint's union of sectors to absolute
 /// tolerance `exact.tolerance` (clamped as [`Exact::effective_tolerance`]).

@@ -7,47 +7,6 @@ use naps_negative_info::FootprintProbability;
 use std::fmt;
 use std::sync::Arc;
 
-/// Checks the measurement noise ([`MeasurementNoise`], `naps_geometry`'s):
-/// `R` finite, exactly symmetric, positive semi-definite (non-negative
-/// variances and determinant, to rounding); `c` finite and non-negative.
-///
-/// # Errors
-/// [`ParticleError::NonFinite`], [`ParticleError::Invalid`] naming the entry.
-pub(crate) fn validate_noise(noise: &MeasurementNoise) -> Result<(), ParticleError> {
-    if let Some(&value) = noise.r.iter().find(|v| !v.is_finite()) {
-        return Err(ParticleError::NonFinite { what: "noise.r", value });
-    }
-    let (a, b, c) = (noise.r[(0, 0)], noise.r[(0, 1)], noise.r[(1, 1)]);
-    if b != noise.r[(1, 0)] {
-        return Err(ParticleError::Invalid {
-            what: "noise.r asymmetry (r[0][1] − r[1][0])",
-            value: b - noise.r[(1, 0)],
-            rule: "must be 0 (R symmetric)",
-        });
-    }
-    for (what, v) in [("noise.r[0][0]", a), ("noise.r[1][1]", c)] {
-        if v < 0.0 {
-            return Err(ParticleError::Invalid { what, value: v, rule: "a variance must be ≥ 0" });
-        }
-    }
-    let det = a * c - b * b;
-    if det < -1e-12 * (a * c).max(f64::MIN_POSITIVE) {
-        return Err(ParticleError::Invalid {
-            what: "noise.r determinant",
-            value: det,
-            rule: "must be ≥ 0 (R positive semi-definite)",
-        });
-    }
-    let g = noise.range_per_metre;
-    if !g.is_finite() {
-        return Err(ParticleError::NonFinite { what: "noise.range_per_metre", value: g });
-    }
-    if g < 0.0 {
-        return Err(ParticleError::Invalid { what: "noise.range_per_metre", value: g, rule: "must be ≥ 0" });
-    }
-    Ok(())
-}
-
 /// Whether the weights see the explicit negative information of the scan.
 #[derive(Clone, Default)]
 pub enum NegativeInfo {
@@ -167,7 +126,7 @@ impl ParticleConfig {
         if !(p > 0.0 && p < 1.0) {
             return Err(ParticleError::Invalid { what: "gate_probability", value: p, rule: "must be within (0, 1)" });
         }
-        validate_noise(&self.noise)?;
+        self.noise.validate()?;
         let r = self.resample_below;
         if !(0.0..=1.0).contains(&r) {
             return Err(ParticleError::Invalid { what: "resample_below", value: r, rule: "must be within [0, 1]" });

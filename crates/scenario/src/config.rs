@@ -3,11 +3,10 @@
 //! overriding by key path and fingerprinting.
 
 use crate::error::ConfigError;
+pub use crate::hash::fnv1a64;
 pub use crate::optional::{OPTIONAL_KEYS, OptionalKey};
 pub use crate::planner::{ParticleProposal, PlannerConfig, PlannerObjective};
-use crate::text::printable_line;
-pub use crate::toml_tree::fnv1a64;
-use crate::toml_tree::{Source, format_value, lookup, merge_into, set_leaf, split_path, unknown};
+use crate::toml_tree::{Source, format_value};
 use naps_geometry::{Mat2, Mat3, Sector};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -660,114 +659,5 @@ impl Config {
             .map(|key| format!("{}.{} = {}\n", key.table, key.key, format_value(&key.value)))
             .collect();
         fnv1a64(lines.as_bytes())
-    }
-
-    /// The value at a dotted key path: `"world.visibility"`, a whole table
-    /// `"world"`, or an array element `"robot.odometry_sigma[2]"`.
-    ///
-    /// # Errors
-    /// [`ConfigError::UnknownKey`] naming the path; [`ConfigError::Unset`]
-    /// for an optional key ([`OPTIONAL_KEYS`]) the configuration does not set.
-    pub fn get_path(&self, path: &str) -> Result<Value, ConfigError> {
-        let (keys, index) = split_path(path)?;
-        let root = self.to_table();
-        let value = match lookup(&root, &keys, path) {
-            Err(_) if let Some(o) = optional_key(&keys) => {
-                if o.defaulted
-                    && let Ok(t) = format!("v = {}", o.example).parse::<Table>()
-                    && let Some(v) = t.get("v")
-                {
-                    return Ok(v.clone());
-                }
-                return Err(ConfigError::Unset { path: path.to_string() });
-            }
-            other => other?,
-        };
-        match index {
-            None => Ok(value.clone()),
-            Some(i) => match value {
-                Value::Array(a) => a.get(i).cloned().ok_or_else(|| unknown(path, Vec::new())),
-                _ => Err(unknown(path, Vec::new())),
-            },
-        }
-    }
-
-    /// A copy with the value at `path` (as for [`Config::get_path`]) replaced by
-    /// `value`, re-read and validated. An integer is accepted for a float key;
-    /// a table replaces only the keys it names.
-    ///
-    /// # Errors
-    /// [`ConfigError::UnknownKey`] for a path the configuration does not have,
-    /// [`ConfigError::WrongType`] for a value of the wrong type,
-    /// [`ConfigError::Invalid`] when the result breaks a rule.
-    pub fn with_override(&self, path: &str, value: Value) -> Result<Config, ConfigError> {
-        let (keys, index) = split_path(path)?;
-        let root = self.to_table();
-        let value = match (index, optional_key(&keys)) {
-            // An optional key may be set whether or not it is present.
-            (None, Some(_)) => value,
-            (None, None) => {
-                lookup(&root, &keys, path)?;
-                value
-            }
-            (Some(i), _) => match lookup(&root, &keys, path)? {
-                Value::Array(a) if i < a.len() => {
-                    let mut a = a.clone();
-                    a[i] = value;
-                    Value::Array(a)
-                }
-                _ => return Err(unknown(path, Vec::new())),
-            },
-        };
-        let mut user = Table::new();
-        let mut slot = &mut user;
-        for (n, key) in keys.iter().enumerate() {
-            if n + 1 == keys.len() {
-                slot.insert(key.clone(), value);
-                break;
-            }
-            let next = slot.entry(key.clone()).or_insert_with(|| Value::Table(Table::new()));
-            match next {
-                Value::Table(t) => slot = t,
-                _ => return Err(unknown(path, Vec::new())),
-            }
-        }
-        self.merge_table(&user, None)
-    }
-
-    /// Merges `user` over `self`: checks keys against the canonical key set,
-    /// replaces the named leaves, deserializes and validates.
-    fn merge_table(&self, user: &Table, source: Option<&Source<'_>>) -> Result<Config, ConfigError> {
-        let mut merged = self.to_table();
-        let mut leaves = Vec::new();
-        merge_into(&mut merged, user, &mut Vec::new(), source, &mut leaves)?;
-        let config = match Value::Table(merged).try_into::<Config>() {
-            Ok(c) => c,
-            Err(whole) => return Err(self.find_wrong_type(&leaves, source, whole.message())),
-        };
-        config.validate()?;
-        Ok(config)
-    }
-
-    /// Finds the user leaf that fails to deserialize, by trying each one alone over `self`.
-    fn find_wrong_type(
-        &self,
-        leaves: &[(Vec<String>, Value)],
-        source: Option<&Source<'_>>,
-        fallback: &str,
-    ) -> ConfigError {
-        for (path, value) in leaves {
-            let mut candidate = self.to_table();
-            set_leaf(&mut candidate, path, value.clone());
-            if let Err(e) = Value::Table(candidate).try_into::<Config>() {
-                return ConfigError::WrongType {
-                    origin: None,
-                    path: printable_line(&path.join(".")),
-                    location: source.and_then(|s| s.locate(path, false)),
-                    message: printable_line(e.message()),
-                };
-            }
-        }
-        ConfigError::WrongType { origin: None, path: String::new(), location: None, message: printable_line(fallback) }
     }
 }

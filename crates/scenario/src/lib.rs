@@ -62,8 +62,10 @@
 mod compass;
 mod config;
 mod error;
+mod hash;
 mod keys;
 mod optional;
+mod overlay;
 mod planner;
 mod readings;
 pub mod rng;

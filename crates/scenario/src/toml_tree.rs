@@ -1,8 +1,8 @@
 //! The TOML tree under a configuration: merging a user's table over the
 //! canonical one (with the source text, to point at a line and column),
-//! dotted key paths, canonical float formatting and the fingerprint hash.
+//! dotted key paths and canonical float formatting. It knows no
+//! configuration: the schema's order and optional keys are `overlay.rs`'s.
 
-use crate::config::*;
 use crate::error::{ConfigError, Location};
 use crate::text::printable_line;
 use toml::{Table, Value};
@@ -30,70 +30,6 @@ impl Source<'_> {
         }
         None
     }
-}
-
-/// Recursively merges `user` into `base` (the canonical tree), rejecting keys
-/// `base` does not have, and collecting the replaced leaves.
-pub(crate) fn merge_into(
-    base: &mut Table,
-    user: &Table,
-    path: &mut Vec<String>,
-    source: Option<&Source<'_>>,
-    leaves: &mut Vec<(Vec<String>, Value)>,
-) -> Result<(), ConfigError> {
-    for (key, value) in user {
-        path.push(key.clone());
-        let mut known: Vec<String> = base.keys().cloned().collect();
-        if base.get(key).is_none() && optional_key(path).is_some() {
-            base.insert(key.clone(), value.clone());
-            leaves.push((path.clone(), value.clone()));
-            path.pop();
-            continue;
-        }
-        if let [table] = path.as_slice().split_last().map_or(&[][..], |(_, up)| up) {
-            let absent = OPTIONAL_KEYS.iter().filter(|o| o.table == table && !base.contains_key(o.key));
-            known.extend(absent.map(|o| o.key.to_string()));
-        }
-        match base.get_mut(key) {
-            None => {
-                return Err(ConfigError::UnknownKey {
-                    origin: None,
-                    path: printable_line(&path.join(".")),
-                    location: source.and_then(|s| s.locate(path, true)),
-                    known: canonical_order(known),
-                });
-            }
-            Some(Value::Table(base_table)) => match value {
-                Value::Table(user_table) => merge_into(base_table, user_table, path, source, leaves)?,
-                other => {
-                    return Err(ConfigError::WrongType {
-                        origin: None,
-                        path: printable_line(&path.join(".")),
-                        location: source.and_then(|s| s.locate(path, false)),
-                        message: format!("invalid type: {}, expected a table", other.type_str()),
-                    });
-                }
-            },
-            Some(slot) => {
-                *slot = value.clone();
-                leaves.push((path.clone(), value.clone()));
-            }
-        }
-        path.pop();
-    }
-    Ok(())
-}
-
-/// Lists table names in canonical order, other keys as given.
-pub(crate) fn canonical_order(mut known: Vec<String>) -> Vec<String> {
-    let rank = |k: &String| TABLES.iter().position(|(t, _)| t == k).unwrap_or(usize::MAX);
-    if known.iter().all(|k| rank(k) != usize::MAX) {
-        known.sort_by_key(rank);
-    } else {
-        let order: Vec<String> = Config::baseline().keys().iter().map(|k| k.key.to_string()).collect();
-        known.sort_by_key(|k| order.iter().position(|o| o == k).unwrap_or(usize::MAX));
-    }
-    known
 }
 
 pub(crate) fn set_leaf(root: &mut Table, path: &[String], value: Value) {
@@ -127,20 +63,6 @@ pub(crate) fn split_path(path: &str) -> Result<(Vec<String>, Option<usize>), Con
     Ok((keys, index))
 }
 
-pub(crate) fn lookup<'t>(root: &'t Table, keys: &[String], path: &str) -> Result<&'t Value, ConfigError> {
-    let Some((first, rest)) = keys.split_first() else {
-        return Err(unknown(path, Vec::new()));
-    };
-    let mut value = root.get(first).ok_or_else(|| unknown(path, canonical_order(root.keys().cloned().collect())))?;
-    for key in rest {
-        let Value::Table(t) = value else {
-            return Err(unknown(path, Vec::new()));
-        };
-        value = t.get(key).ok_or_else(|| unknown(path, canonical_order(t.keys().cloned().collect())))?;
-    }
-    Ok(value)
-}
-
 /// A TOML value in canonical form: floats in Rust's shortest round-trip
 /// notation (`0.1`, `1e-6`, `10.0`), `nan`/`inf` as TOML spells them.
 pub(crate) fn format_value(v: &Value) -> String {
@@ -162,13 +84,4 @@ pub(crate) fn format_float(f: f64) -> String {
     } else {
         format!("{f:?}")
     }
-}
-
-/// The 64-bit FNV-1a hash of `bytes`, as 16 lower-case hex digits: the hash
-/// of [`Config::fingerprint`], and of the sweep files and run keys of
-/// `naps-experiment`.
-pub fn fnv1a64(bytes: &[u8]) -> String {
-    let hash =
-        bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3));
-    format!("{hash:016x}")
 }

@@ -164,19 +164,6 @@ impl MissionRow {
     pub fn fields(&self) -> Vec<String> {
         let r = &self.record;
         let ScoreTerms { mahalanobis, matches, negative } = r.ml_terms;
-        let Diagnostics {
-            children,
-            gate_failures,
-            joint_failures,
-            joint_rejections,
-            assignment_cap_hits,
-            non_finite_scores,
-            min_score_prunes,
-            bhattacharyya_prunes,
-            bhattacharyya_failures,
-            cap_prunes,
-            update_failures,
-        } = r.diagnostics;
         vec![
             self.point.to_string(),
             self.x.clone(),
@@ -197,22 +184,16 @@ impl MissionRow {
             mahalanobis.to_string(),
             matches.to_string(),
             negative.to_string(),
-            children.to_string(),
-            gate_failures.to_string(),
-            joint_failures.to_string(),
-            joint_rejections.to_string(),
-            assignment_cap_hits.to_string(),
-            non_finite_scores.to_string(),
-            min_score_prunes.to_string(),
-            bhattacharyya_prunes.to_string(),
-            bhattacharyya_failures.to_string(),
-            cap_prunes.to_string(),
-            update_failures.to_string(),
+        ]
+        .into_iter()
+        .chain(r.diagnostics.values().iter().map(u64::to_string))
+        .chain([
             r.survey_detections.to_string(),
             r.seek_detections.to_string(),
             r.survey_steps.to_string(),
             r.survey_steps_seeing.to_string(),
-        ]
+        ])
+        .collect()
     }
 
     /// The row as one CSV line (without the line end), as in the per-mission CSV.
@@ -298,18 +279,12 @@ pub fn parse_missions_csv(text: &str, origin: &str) -> Result<Vec<MissionRow>, S
             survey_steps: num!(32, u32),
             survey_steps_seeing: num!(33, u32),
             ml_terms: ScoreTerms { mahalanobis: num!(16, f64), matches: num!(17, u32), negative: num!(18, f64) },
-            diagnostics: Diagnostics {
-                children: num!(19, u64),
-                gate_failures: num!(20, u64),
-                joint_failures: num!(21, u64),
-                joint_rejections: num!(22, u64),
-                assignment_cap_hits: num!(23, u64),
-                non_finite_scores: num!(24, u64),
-                min_score_prunes: num!(25, u64),
-                bhattacharyya_prunes: num!(26, u64),
-                bhattacharyya_failures: num!(27, u64),
-                cap_prunes: num!(28, u64),
-                update_failures: num!(29, u64),
+            diagnostics: {
+                let mut values = [0u64; Diagnostics::COUNT];
+                for (k, v) in values.iter_mut().enumerate() {
+                    *v = num!(DIAGNOSTICS_FROM + k, u64);
+                }
+                Diagnostics::from_values(values)
             },
         };
         rows.push(MissionRow { point: num!(0, usize), x: get(1).to_string(), series: get(2).to_string(), record });

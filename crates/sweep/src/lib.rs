@@ -151,6 +151,10 @@ pub const PLOT_WIDTH: f64 = 720.0;
 /// Height of a sweep plot without its caption, pixels.
 pub const PLOT_HEIGHT: f64 = 480.0;
 
+/// Where the tree's counters begin among [`MISSION_COLUMNS`]: columns
+/// `DIAGNOSTICS_FROM ..` are `Diagnostics::NAMES`, in order (a test checks).
+pub const DIAGNOSTICS_FROM: usize = 19;
+
 /// The columns of the per-mission CSV (`fig4-4.missions.csv`), in order.
 pub const MISSION_COLUMNS: [&str; 34] = [
     "point",

@@ -444,3 +444,20 @@ fn the_sweep_directory_names_every_file() {
     assert!(is_shard_header("tiny.shard-1-of-3.json"));
     assert!(!is_shard_header("tiny.json") && !is_shard_header("tiny.shard-x-of-3.json"));
 }
+
+/// The per-mission CSV names the tree's counters where `DIAGNOSTICS_FROM`
+/// says, in `Diagnostics::NAMES` order: the writer and the parser take the
+/// counters as one block from there, so a counter added to the tree must
+/// be added to the columns at that place.
+#[test]
+fn the_mission_columns_hold_the_tree_counters_as_one_block() {
+    use naps_hypotheses::Diagnostics;
+    let from = naps_sweep::DIAGNOSTICS_FROM;
+    assert_eq!(&naps_sweep::MISSION_COLUMNS[from..from + Diagnostics::COUNT], &Diagnostics::NAMES[..]);
+    let d = Diagnostics::from_values(std::array::from_fn(|k| 10 + k as u64));
+    assert_eq!(d.values(), std::array::from_fn(|k| 10 + k as u64));
+    assert_eq!(d.entries().map(|(n, _)| n), Diagnostics::NAMES);
+    let mut sum = d;
+    sum.accumulate(&d);
+    assert_eq!(sum.values(), d.values().map(|v| 2 * v));
+}

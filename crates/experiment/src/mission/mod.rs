@@ -275,17 +275,6 @@ fn simulate_scan(
     (scan, sources)
 }
 
-/// The control that steers from the ML pose toward `goal`.
-pub(crate) fn steer(ml: &Pose2, goal: &Vec2, max_turn: f64, max_step: f64) -> Pose2 {
-    let d = goal - ml.position();
-    let dist = d.norm();
-    if dist == 0.0 {
-        return Pose2::identity();
-    }
-    let phi = wrap_angle(d[1].atan2(d[0]) - ml.theta).clamp(-max_turn, max_turn);
-    Pose2::turn_then_advance(phi, dist.min(max_step))
-}
-
 /// What one step of a [`Flight`] did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlightStep {
@@ -468,7 +457,7 @@ impl<'a> Flight<'a> {
         } else {
             (self.world.survey[self.survey_index], cfg.robot.max_step)
         };
-        let u = steer(&ml_pose, &goal, cfg.robot.max_turn(), max_step);
+        let u = ml_pose.steer_toward(&goal, cfg.robot.max_turn(), max_step);
         let advance = u.x.hypot(u.y);
         let q = cfg.robot.odometry_cov(u.theta, advance);
         // 2. Truth moves by u + w.

@@ -35,7 +35,6 @@ pub use explore::{Explorer, Next};
 use gap::pair_gap;
 pub use gap::{Gap, Scene, SceneFeature};
 
-use crate::mission::steer;
 use crate::tree_config::Prepared;
 use naps_geometry::{Footprint, Mat3, Pose2, Sector, Vec2, wrap_angle};
 use naps_hypotheses::{DistanceScale, MatchCount, NiMethod, SharedProbability, TreeConfig};
@@ -318,7 +317,7 @@ impl Planner {
         let mut out = Vec::with_capacity(self.settings.leg_steps);
         for k in 0..self.settings.leg_steps {
             let Some((goal, max_step)) = self.goal(leg, target, input.survey, k, &pose) else { break };
-            let u = steer(&pose, &goal, self.robot.max_turn(), max_step);
+            let u = pose.steer_toward(&goal, self.robot.max_turn(), max_step);
             pose = pose.compose(&u);
             out.push(u);
         }
