@@ -11,6 +11,8 @@ for stem in baseline active visibility; do
   out=docs/active/$stem
   if [ -f $out/$stem.csv ]; then echo "done $stem"; continue; fi
   echo "== $stem $(date)"
-  "$N" sweep fixtures/active/$stem.toml --out $out --resume --flight-cache out/.flights-active || echo "FAILED $stem rc=$?"
+  file=fixtures/active/$stem.toml
+  [ $stem = active ] && file=fixtures/figures/active.toml   # also a figure of `cargo xtask reproduce`
+  "$N" sweep $file --out $out --resume --flight-cache out/.flights-active || echo "FAILED $stem rc=$?"
 done
 echo "ALL DONE $(date)"

@@ -7,7 +7,7 @@
 set -u
 cd "$(dirname "$0")/.."
 N=${1:-target/release/naps}
-for f in fixtures/sweeps/pareto-hypotheses.toml fixtures/regime/visibility-*.toml fixtures/regime/lambda-*.toml; do
+for f in fixtures/sweeps/pareto-hypotheses.toml fixtures/regime/visibility-*.toml fixtures/regime/lambda-*.toml fixtures/regime/pareto-lambda3.toml; do
   stem=$(basename $f .toml)
   out=docs/regime/$stem
   [ $stem = pareto-hypotheses ] && out=docs/regime/pareto

@@ -29,9 +29,10 @@ USAGE:
     cargo xtask reproduce [OPTIONS]
 
 OPTIONS:
-    --quick          Each sweep file's quick n (the whole set, 12 800 missions) instead of the
-                     thesis' n (432 000 missions); measured times in docs/PERFORMANCE.md
-    --figure ID      Only this figure: 4-1 (the world picture), 4-2, 4-4 … 4-8, table4-1
+    --quick          Each sweep file's quick n (the whole set, 14 480 missions) instead of the
+                     full n (474 000 missions: the thesis' 432 000 and the active-planning figure's
+                     42 000); measured times in docs/PERFORMANCE.md
+    --figure ID      Only this figure: 4-1 (the world picture), 4-2, 4-4 … 4-8, table4-1, active
                      (also accepted: fig4-4, a file stem of fixtures/figures/)
     --missions N     Missions per point and series for every sweep (overrides --quick)
     --out DIR        Output directory (default out/reproduce)
