@@ -204,6 +204,18 @@ struct RunArgs {
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
 
+    /// The gate of `known`'s labelled pairs, a probability (docs/REALDATA.md, "A sound `known`"; the first round's was 0.95).
+    #[arg(long, default_value_t = DEFAULTS.known.gate)]
+    known_gate: f64,
+
+    /// `known`'s robust handling (Huber-weighted tail, recovery of a drifted state): on, or off (the plain gated EKF).
+    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
+    known_robust: String,
+
+    /// The kidnapped variant: the believed pose jumps mid-segment by an offset drawn from N(0, diag(P², P², H²)) (robot frame; P metres, H radians).
+    #[arg(long, value_name = "P,H", value_delimiter = ',', num_args = 2)]
+    kidnap: Option<Vec<f64>>,
+
     /// Write the report (summary, paired comparisons, every run) as JSON.
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
@@ -277,7 +289,9 @@ fn realdata_failure(e: realdata::RealDataError) -> Failure {
             let flag = match what {
                 "start_sigma (position)" => "--start-sigma".to_string(),
                 "start_sigma (heading)" => "--start-heading-sigma".to_string(),
-                "seeds" | "map_sigma" | "segment_every" | "horizon" | "skip" | "match_weight" | "estimators" => {
+                "kidnap (position)" | "kidnap (heading)" => "--kidnap".to_string(),
+                "seeds" | "map_sigma" | "segment_every" | "horizon" | "skip" | "match_weight" | "estimators"
+                | "known_gate" => {
                     format!("--{}", what.replace('_', "-"))
                 }
                 _ => return Failure::config(format!("{what} = {value}: {rule}")),
@@ -353,6 +367,12 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
             naps_hypotheses::Unmatched::NewFeature
         } else {
             naps_hypotheses::Unmatched::Clutter
+        },
+        known: realdata::fly::KnownOptions { gate: a.known_gate, robust: a.known_robust == "on" },
+        kidnap: match a.kidnap.as_deref() {
+            None => None,
+            Some([p, h]) => Some([*p, *h]),
+            Some(v) => return Err(Failure::config(format!("--kidnap {v:?}: expected two numbers P,H"))),
         },
         pictures: a.svg,
         base: super::common::load_config(a.config.as_deref())?,

@@ -221,6 +221,11 @@ pub struct RealDataOptions {
     pub children: naps_hypotheses::Children,
     /// What an unmatched detection becomes in the trees.
     pub unmatched: naps_hypotheses::Unmatched,
+    /// How `known` treats its labelled pairs (gate, robust handling).
+    pub known: fly::KnownOptions,
+    /// The kidnapped variant: σ of the believed pose's jump mid-segment,
+    /// position (m) and heading (rad); `None`: no jump.
+    pub kidnap: Option<[f64; 2]>,
     /// Draw an SVG of the first draw of this many segments per robot.
     pub pictures: usize,
     /// The estimator keys (`estimator.*`, `negative_info.*`); the sensor keys come from the profile.
@@ -245,6 +250,8 @@ impl Default for RealDataOptions {
             match_weight: 6.0,
             children: naps_hypotheses::Children::Best(30),
             unmatched: naps_hypotheses::Unmatched::Clutter,
+            known: fly::KnownOptions::default(),
+            kidnap: None,
             pictures: 0,
             base: Config::baseline(),
         }
@@ -266,8 +273,18 @@ impl RealDataOptions {
                 rule: "must be at most 1000000",
             });
         }
-        if !(self.map_sigma.is_finite() && self.map_sigma > 0.0) {
-            return bad("map_sigma", self.map_sigma, "must be finite and > 0");
+        if !(self.map_sigma.is_finite() && self.map_sigma >= 0.0) {
+            return bad("map_sigma", self.map_sigma, "must be finite and >= 0");
+        }
+        if !(self.known.gate > 0.0 && self.known.gate < 1.0) {
+            return bad("known_gate", self.known.gate, "must be within (0, 1)");
+        }
+        if let Some([p, h]) = self.kidnap {
+            for (what, v) in [("kidnap (position)", p), ("kidnap (heading)", h)] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return bad(what, v, "must be finite and >= 0");
+                }
+            }
         }
         for (what, v) in
             [("start_sigma (position)", self.start_sigma[0]), ("start_sigma (heading)", self.start_sigma[1])]
@@ -345,6 +362,7 @@ pub fn run(
             set: options.detections,
             children: options.children,
             unmatched: options.unmatched,
+            known: options.known,
         };
         let jobs: Vec<(usize, u64, u64)> = (0..segments.len())
             .flat_map(|s| (0..options.seeds).map(move |k| (s, k)))

@@ -237,7 +237,11 @@ impl Report {
                     e.0.push(pa - pb);
                     e.1.push(ca - cb);
                 }
-                let first = r.online.iter().zip(&rb.online).position(|(x, y)| x != y);
+                let first = r
+                    .online
+                    .iter()
+                    .zip(&rb.online)
+                    .position(|(x, y)| x.len() != y.len() || x.iter().zip(y).any(|(a, b)| !a.same_use(b)));
                 let end = r.times.last().copied().unwrap_or(0.0);
                 divergence.push(first.and_then(|i| r.times.get(i).copied()).unwrap_or(end));
             }

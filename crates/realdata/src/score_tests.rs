@@ -83,6 +83,7 @@ fn draw() -> Draw {
         map_tubes: vec![Some(0), Some(1), Some(2)],
         start: Pose2::identity(),
         start_cov: Mat3::identity(),
+        jump: None,
     }
 }
 

@@ -200,6 +200,19 @@ pub struct Draw {
     pub start: Pose2,
     /// Its covariance.
     pub start_cov: Mat3,
+    /// The kidnapped variant's jump (`None`: no jump).
+    pub jump: Option<Jump>,
+}
+
+/// The believed pose's jump of the kidnapped variant: at frame `frame` of
+/// the segment (0 = the first flown) the odometry increment is composed with
+/// `offset` (robot frame), for every estimator, with no covariance to say so.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jump {
+    /// The frame, counted from the first flown.
+    pub frame: usize,
+    /// The offset composed onto the increment.
+    pub offset: Pose2,
 }
 
 /// The draw of run `seed`: map `f_k + N(0, σ_m² I)` per tube (covariance
@@ -248,7 +261,23 @@ pub fn draw(
         t.y + sp * standard_normal(&mut rng),
         naps_geometry::wrap_angle(t.theta + sh * standard_normal(&mut rng)),
     );
-    Draw { map, map_tubes, start, start_cov: Mat3::from_diagonal(&naps_geometry::Vec3::new(sp * sp, sp * sp, sh * sh)) }
+    // The kidnap's own stream (a substream of the start's): without it, every other draw is unchanged.
+    let jump = options.kidnap.map(|[kp, kh]| {
+        let mut rng = seed.substream(Purpose::Start, 1);
+        let offset = Pose2::new(
+            kp * standard_normal(&mut rng),
+            kp * standard_normal(&mut rng),
+            naps_geometry::wrap_angle(kh * standard_normal(&mut rng)),
+        );
+        Jump { frame: (segment.end_frame - segment.start_frame) / 2, offset }
+    });
+    Draw {
+        map,
+        map_tubes,
+        start,
+        start_cov: Mat3::from_diagonal(&naps_geometry::Vec3::new(sp * sp, sp * sp, sh * sh)),
+        jump,
+    }
 }
 
 /// The tubes reliably detected in a segment (the candidates of a map change).

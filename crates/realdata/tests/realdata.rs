@@ -80,6 +80,7 @@ impl Robot2 {
             set: DetectionSet::All,
             children: self.o.children,
             unmatched: self.o.unmatched,
+            known: self.o.known,
         }
     }
 }
