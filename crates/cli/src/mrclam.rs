@@ -220,6 +220,10 @@ struct RunArgs {
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
 
+    /// Write every run's per-detection associations as JSON lines (docs/OUTPUT.md): per run, estimator and frame with a detection, each detection's time, range, bearing and what the ML hypothesis made of it.
+    #[arg(long, value_name = "FILE")]
+    associations: Option<PathBuf>,
+
     /// Write an SVG of the first draw of the first N segments of each robot into --svg-dir.
     #[arg(long, value_name = "N", default_value_t = DEFAULTS.pictures)]
     svg: usize,
@@ -332,7 +336,7 @@ fn run_reliability(a: ReliabilityArgs) -> Result<(), Failure> {
 }
 
 fn run_run(a: RunArgs) -> Result<(), Failure> {
-    let mut outputs = files(&[("--json", &a.json)]);
+    let mut outputs = files(&[("--json", &a.json), ("--associations", &a.associations)]);
     if a.svg > 0 {
         outputs.push(("--svg-dir", &a.svg_dir, OutKind::Dir));
     }
@@ -374,6 +378,7 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
             Some([p, h]) => Some([*p, *h]),
             Some(v) => return Err(Failure::config(format!("--kidnap {v:?}: expected two numbers P,H"))),
         },
+        associations: a.associations.is_some(),
         pictures: a.svg,
         base: super::common::load_config(a.config.as_deref())?,
         ..RealDataOptions::default()
@@ -411,6 +416,14 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
     if let Some(path) = &a.json {
         write_json(path, &RunJson { report: &report, reordered })?;
         out.push_str(&format!("report:   {}\n", path.display()));
+    }
+    if let Some(path) = &a.associations {
+        let mut text = report.associations.join("\n");
+        if !text.is_empty() {
+            text.push('\n');
+        }
+        write_atomic(path, text.as_bytes())?;
+        out.push_str(&format!("associations: {} ({} lines)\n", path.display(), report.associations.len()));
     }
     print!("{out}");
     Ok(())

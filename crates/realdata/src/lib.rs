@@ -36,6 +36,7 @@
 //! | `nn`, `jcbb` | one EKF, nearest neighbour / JCBB | detections |
 //! | `pos`, `ums`, `naps` | the tree, the thesis' scorers (scalar `v̂`, a symmetric sector bounding the field of view) | detections |
 //! | `naps_pd` | the tree, NI from the calibrated `P_D(r, b)` with the robot's blind mask and two-state misses | detections + the profile |
+pub mod associations;
 pub mod fly;
 pub mod pd;
 pub mod picture;
@@ -226,6 +227,8 @@ pub struct RealDataOptions {
     /// The kidnapped variant: σ of the believed pose's jump mid-segment,
     /// position (m) and heading (rad); `None`: no jump.
     pub kidnap: Option<[f64; 2]>,
+    /// Keep every run's per-detection associations ([`report::Report::associations`]).
+    pub associations: bool,
     /// Draw an SVG of the first draw of this many segments per robot.
     pub pictures: usize,
     /// The estimator keys (`estimator.*`, `negative_info.*`); the sensor keys come from the profile.
@@ -252,6 +255,7 @@ impl Default for RealDataOptions {
             unmatched: naps_hypotheses::Unmatched::Clutter,
             known: fly::KnownOptions::default(),
             kidnap: None,
+            associations: false,
             pictures: 0,
             base: Config::baseline(),
         }
@@ -311,6 +315,19 @@ impl RealDataOptions {
     }
 }
 
+/// Which run a flight belongs to.
+#[derive(Debug, Clone, Copy)]
+pub struct RunIdentity {
+    /// The run index.
+    pub run: u64,
+    /// The robot.
+    pub robot: u32,
+    /// Its segment.
+    pub segment: usize,
+    /// The draw within the segment.
+    pub seed: u64,
+}
+
 /// Builds the `naps_pd` tree configuration of one robot (the detection
 /// model), given the thesis tree's configuration. Kept behind a function so
 /// the experiment does not depend on how the model is built.
@@ -344,6 +361,7 @@ pub fn run(
     };
     let mut rows = Vec::new();
     let mut pictures = Vec::new();
+    let mut lines = Vec::new();
     let mut run_index = 0u64;
     for &robot in &robots {
         let (input, labels) = split(dataset, robot, &FrameOptions::default())?;
@@ -375,7 +393,7 @@ pub fn run(
         let drawn = [RealEstimator::NapsPd, RealEstimator::Naps, RealEstimator::Pos]
             .into_iter()
             .find(|e| options.estimators.contains(e));
-        type Job = (Vec<RunRow>, Option<(String, String)>);
+        type Job = (Vec<RunRow>, Option<(String, String)>, Vec<String>);
         let out: Result<Vec<Job>, RealDataError> = jobs
             .par_iter()
             .map(|&(s, k, r)| {
@@ -420,6 +438,16 @@ pub fn run(
                     )),
                     _ => None,
                 };
+                let ceiling_given = score::ceiling_given(&run, &noise);
+                let id = RunIdentity { run: r, robot, segment: s, seed: k };
+                let lines = if options.associations {
+                    flown
+                        .iter()
+                        .flat_map(|(e, f, _)| associations::lines(&id, *e, f, &input, segment, &draw, &field))
+                        .collect()
+                } else {
+                    Vec::new()
+                };
                 let rows = flown
                     .iter()
                     .map(|(e, f, secs)| RunRow {
@@ -436,15 +464,17 @@ pub fn run(
                         times: segment.frames(&input).iter().map(|fr| fr.time - segment.start_time(&input)).collect(),
                         ceiling,
                         ceiling_known: from_known,
+                        ceiling_given,
                         seconds: *secs,
                     })
                     .collect();
-                Ok((rows, picture))
+                Ok((rows, picture, lines))
             })
             .collect();
-        for (r, p) in out? {
+        for (r, p, l) in out? {
             rows.extend(r);
             pictures.extend(p);
+            lines.extend(l);
         }
     }
     if rows.is_empty() {
@@ -456,5 +486,6 @@ pub fn run(
     }
     let mut report = Report::new(rows, options);
     report.pictures = pictures;
+    report.associations = lines;
     Ok(report)
 }

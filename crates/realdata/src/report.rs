@@ -40,6 +40,8 @@ pub struct RunRow {
     pub ceiling: Counts,
     /// The nearest tube from the known-association EKF's poses ([`super::score::nearest_tube`]; zero without `known`).
     pub ceiling_known: Counts,
+    /// The sensor's ceiling in the run's given (perturbed) map ([`super::score::ceiling_given`]).
+    pub ceiling_given: Counts,
     /// Wall time of the flight, seconds (not serialised).
     #[serde(skip)]
     pub seconds: f64,
@@ -56,8 +58,10 @@ pub struct Summary {
     pub final_: Counts,
     /// Online association counts, pooled.
     pub online: Counts,
-    /// Successes against the known-association EKF.
+    /// Successes against the known-association EKF (pose and cluster precision).
     pub success: Proportion,
+    /// The first round's successes (pose and tube precision).
+    pub success_tube: Proportion,
     /// Successes against the raw ground truth.
     pub success_gt: Proportion,
     /// Runs where it died.
@@ -81,6 +85,8 @@ pub struct Paired {
     pub b: RealEstimator,
     /// Success, paired.
     pub success: PairedComparison,
+    /// The first round's (tube-level) success, paired.
+    pub success_tube: PairedComparison,
     /// Mean over segments of the per-segment mean difference of final tube precision.
     pub precision_difference: f64,
     /// Its standard error over segments.
@@ -110,11 +116,17 @@ pub struct Report {
     pub ceiling: Counts,
     /// The nearest tube from the known-association EKF's poses, pooled.
     pub ceiling_known: Counts,
+    /// The sensor's ceiling in the given (perturbed) maps, pooled.
+    pub ceiling_given: Counts,
     /// Every row.
     pub rows: Vec<RunRow>,
     /// `(file name, SVG)` of the runs drawn (not serialised).
     #[serde(skip)]
     pub pictures: Vec<(String, String)>,
+    /// With [`super::RealDataOptions::associations`], the JSON lines of
+    /// [`super::associations`], in run order (not serialised here).
+    #[serde(skip)]
+    pub associations: Vec<String>,
 }
 
 /// The options that define the numbers.
@@ -138,6 +150,10 @@ pub struct Setting {
     pub segment_every: f64,
     /// Horizon.
     pub horizon: f64,
+    /// `known`'s gate and robust handling.
+    pub known: super::fly::KnownOptions,
+    /// The kidnapped variant's jump σ (position m, heading rad), if any.
+    pub kidnap: Option<[f64; 2]>,
 }
 
 fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
@@ -161,11 +177,13 @@ const PAIRS: [(RealEstimator, RealEstimator); 6] = [
 /// The columns of [`Report::table`], under it (docs/REALDATA.md defines them in full).
 pub const LEGEND: &str = "\
 prec%: tube precision of the final ML history (right tube / detections matched to any map feature);
-recall%: right matches / reliable tube detections whose tube is mapped; cluster%: matched to the right
-cluster; online%: tube precision of the ML at each frame; clutter%: robot detections matched to a map
-feature; success%: end pose within 0.30 m and 0.15 rad of known's and final precision >= 0.9 (Wilson
-95%); succGT%: end pose within 0.30 m of the truth; ATE m: median position RMSE against the truth from
-20 s after the start; ATE/kn, p90: median and 90th percentile of its ratio to known's on the same run.
+/ceil: prec% as a fraction of the ceiling in the given map (below); recall%: right matches / reliable
+tube detections whose tube is mapped; cluster%: matched to the right cluster; online%: tube precision
+of the ML at each frame; clutter%: robot detections matched to a map feature; success%: end pose
+within 0.30 m and 0.15 rad of known's and final cluster precision >= 0.9 over the last 30 s (Wilson
+95%); succTube%: the first round's success (tube precision >= 0.9); succGT%: end pose within 0.30 m
+of the truth; ATE m: median position RMSE against the truth from 20 s after the start; ATE/kn, p90:
+median and 90th percentile of its ratio to known's on the same run.
 — : undefined (success% and ATE/kn need `known` flown; a rate of no cases); ∞ : no ATE (a dead
 estimator, or no ground truth 20 s after the start: a horizon <= 20 s). docs/REALDATA.md has them all.
 ";
@@ -184,6 +202,7 @@ impl Report {
                 final_: Counts::default(),
                 online: Counts::default(),
                 success: Proportion::default(),
+                success_tube: Proportion::default(),
                 success_gt: Proportion::default(),
                 extinct: 0,
                 ate_median: None,
@@ -198,6 +217,10 @@ impl Report {
                 if let Some(ok) = r.score.success {
                     s.success.n += 1;
                     s.success.successes += u64::from(ok);
+                }
+                if let Some(ok) = r.score.success_tube {
+                    s.success_tube.n += 1;
+                    s.success_tube.successes += u64::from(ok);
                 }
                 s.success_gt.n += 1;
                 s.success_gt.successes += u64::from(r.score.success_gt);
@@ -222,12 +245,16 @@ impl Report {
                 continue;
             }
             let mut success = PairedComparison::default();
+            let mut success_tube = PairedComparison::default();
             let mut per_segment: BTreeMap<(u32, usize), (MeanVar, MeanVar)> = BTreeMap::new();
             let mut divergence = Vec::new();
             for r in rows.iter().filter(|r| r.estimator == a) {
                 let Some(rb) = by_run.get(&(r.run, b)) else { continue };
                 if let (Some(a), Some(b)) = (r.score.success, rb.score.success) {
                     success.record(a, b);
+                }
+                if let (Some(a), Some(b)) = (r.score.success_tube, rb.score.success_tube) {
+                    success_tube.record(a, b);
                 }
                 let (fa, fb) = (&r.score.final_, &rb.score.final_);
                 if let (Some(pa), Some(pb), Some(ca), Some(cb)) =
@@ -254,6 +281,7 @@ impl Report {
                 a,
                 b,
                 success,
+                success_tube,
                 precision_difference: over.mean(),
                 precision_se: over.standard_error(),
                 cluster_difference: over_c.mean(),
@@ -272,13 +300,27 @@ impl Report {
             match_weight: o.match_weight,
             segment_every: o.segment_every,
             horizon: o.horizon,
+            known: o.known,
+            kidnap: o.kidnap,
         };
-        let (mut ceiling, mut ceiling_known) = (Counts::default(), Counts::default());
+        let (mut ceiling, mut ceiling_known, mut ceiling_given) =
+            (Counts::default(), Counts::default(), Counts::default());
         for r in rows.iter().filter(|r| Some(r.estimator) == o.estimators.first().copied()) {
             ceiling.add(&r.ceiling);
             ceiling_known.add(&r.ceiling_known);
+            ceiling_given.add(&r.ceiling_given);
         }
-        Report { setting, summaries, paired, ceiling, ceiling_known, rows, pictures: Vec::new() }
+        Report {
+            setting,
+            summaries,
+            paired,
+            ceiling,
+            ceiling_known,
+            ceiling_given,
+            rows,
+            pictures: Vec::new(),
+            associations: Vec::new(),
+        }
     }
 
     /// The summary and the comparisons as a plain-text table.
@@ -288,20 +330,23 @@ impl Report {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{:<8} {:>5} {:>7} {:>7} {:>8} {:>7} {:>7} {:>16} {:>7} {:>7} {:>7} {:>6}",
+            "{:<8} {:>5} {:>7} {:>6} {:>7} {:>8} {:>7} {:>7} {:>16} {:>9} {:>7} {:>7} {:>7} {:>6}",
             "estim.",
             "runs",
             "prec%",
+            "/ceil",
             "recall%",
             "cluster%",
             "online%",
             "clutter%",
             "success% [95%]",
+            "succTube%",
             "succGT%",
             "ATE m",
             "ATE/kn",
             "p90"
         );
+        let given = self.ceiling_given.precision();
         for m in &self.summaries {
             // Success is judged against `known`: without it, no number.
             let success = if m.success.n == 0 {
@@ -310,17 +355,25 @@ impl Report {
                 let (lo, hi) = m.success.wilson(Z95);
                 format!("{:>5.1} [{:>4.1},{:>4.1}]", 100.0 * m.success.rate(), 100.0 * lo, 100.0 * hi)
             };
+            let of_ceiling = match (m.final_.precision(), given) {
+                (Some(p), Some(c)) if c > 0.0 => format!("{:.2}", p / c),
+                _ => "—".into(),
+            };
+            let tube =
+                if m.success_tube.n == 0 { "—".into() } else { format!("{:.1}", 100.0 * m.success_tube.rate()) };
             let _ = writeln!(
                 s,
-                "{:<8} {:>5} {:>7} {:>7} {:>8} {:>7} {:>7} {} {:>7.1} {:>7} {:>7} {:>6}",
+                "{:<8} {:>5} {:>7} {:>6} {:>7} {:>8} {:>7} {:>7} {} {:>9} {:>7.1} {:>7} {:>7} {:>6}",
                 m.estimator.name(),
                 m.runs,
                 pct(m.final_.precision()),
+                of_ceiling,
                 pct(m.final_.recall()),
                 pct(m.final_.cluster_precision()),
                 pct(m.online.precision()),
                 pct(m.final_.clutter_rate()),
                 success,
+                tube,
                 100.0 * m.success_gt.rate(),
                 num(m.ate_median),
                 num(m.ate_ratio_median),
@@ -334,6 +387,12 @@ impl Report {
             pct(self.ceiling.precision()),
             pct(self.ceiling.cluster_precision()),
             self.ceiling.reliable
+        );
+        let _ = writeln!(
+            s,
+            "ceiling in the given map (nearest feature of the perturbed map from the true pose; /ceil above): tube {}%, cluster {}%",
+            pct(self.ceiling_given.precision()),
+            pct(self.ceiling_given.cluster_precision()),
         );
         if self.ceiling_known.reliable > 0 {
             let _ = writeln!(
@@ -362,13 +421,17 @@ impl Report {
                 "success — (needs known)".to_string()
             } else {
                 let (lo, hi) = p.success.interval(Z95);
+                let (tlo, thi) = p.success_tube.interval(Z95);
                 format!(
-                    "success {:+.1} points [{:+.1}, {:+.1}], McNemar p = {:.3} (n {})",
+                    "success {:+.1} points [{:+.1}, {:+.1}], McNemar p = {:.3} (n {}), tube-level {:+.1} [{:+.1}, {:+.1}]",
                     100.0 * p.success.difference(),
                     100.0 * lo,
                     100.0 * hi,
                     p.success.mcnemar_p_value(),
-                    p.success.n()
+                    p.success.n(),
+                    100.0 * p.success_tube.difference(),
+                    100.0 * tlo,
+                    100.0 * thi,
                 )
             };
             let _ = writeln!(

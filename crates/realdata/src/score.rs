@@ -8,7 +8,8 @@
 //! | cluster precision | matched to a feature of the right cluster / the same denominator |
 //! | clutter false assignment | robot detections matched to a map feature / robot detections given |
 //! | ATE | RMS position error against the ground truth from `ATE_FROM` s after the start (frames with ground truth) |
-//! | success | the end pose within `SUCCESS_POSITION` m and `SUCCESS_HEADING` rad of the known-association EKF's, and final-ML tube precision ≥ `SUCCESS_PRECISION` over the last `SUCCESS_WINDOW` s with at least one match |
+//! | success | the end pose within `SUCCESS_POSITION` m and `SUCCESS_HEADING` rad of the known-association EKF's, and final-ML **cluster** precision ≥ `SUCCESS_PRECISION` over the last `SUCCESS_WINDOW` s with at least one match |
+//! | success (tube) | the first round's: the same pose clause and final-ML **tube** precision ≥ `SUCCESS_PRECISION` over the window |
 //! | success (raw GT) | the end pose within `SUCCESS_POSITION` m of the ground truth |
 
 use super::fly::{Assigned, Flown};
@@ -90,8 +91,11 @@ pub struct RunScore {
     pub online: Counts,
     /// ATE, metres (`None`: no frame with ground truth after `ATE_FROM`).
     pub ate: Option<f64>,
-    /// Success against the known-association EKF (`None` when `known` was not flown).
+    /// Success against the known-association EKF: its end pose and cluster
+    /// precision over the last window (`None` when `known` was not flown).
     pub success: Option<bool>,
+    /// The first round's success: its end pose and **tube** precision over the window.
+    pub success_tube: Option<bool>,
     /// Success against the raw ground truth.
     pub success_gt: bool,
     /// Whether the estimator died.
@@ -201,12 +205,16 @@ pub fn score(run: &RunData<'_>, flown: &Flown, known: Option<&Flown>) -> RunScor
             && wrap_angle(a.theta - b.theta).abs() <= SUCCESS_HEADING
     };
     let window = count(field, draw, &flown.final_, truth, from, &times, t_end - SUCCESS_WINDOW);
-    let precise = window.matched > 0 && window.precision().is_some_and(|p| p >= SUCCESS_PRECISION);
+    let at_least = |p: Option<f64>| window.matched > 0 && p.is_some_and(|p| p >= SUCCESS_PRECISION);
     let known_end = known.and_then(|k| k.poses.last().copied().flatten());
-    let success = known.map(|_| match (end, known_end) {
-        (Some(e), Some(k)) => close(&e, &k) && precise,
-        _ => false,
-    });
+    let judged = |precise: bool| {
+        known.map(|_| match (end, known_end) {
+            (Some(e), Some(k)) => close(&e, &k) && precise,
+            _ => false,
+        })
+    };
+    let success = judged(at_least(window.cluster_precision()));
+    let success_tube = judged(at_least(window.precision()));
     let success_gt = match (end, gt(t_end)) {
         (Some(e), Some(g)) => (e.position() - g.position()).norm() <= SUCCESS_POSITION,
         _ => false,
@@ -224,7 +232,17 @@ pub fn score(run: &RunData<'_>, flown: &Flown, known: Option<&Flown>) -> RunScor
             unseen_switches += u64::from(flown.ml_switched.get(i).copied().unwrap_or(false));
         }
     }
-    RunScore { final_, online, ate, success, success_gt, extinct: flown.extinct, unseen_frames, unseen_switches }
+    RunScore {
+        final_,
+        online,
+        ate,
+        success,
+        success_tube,
+        success_gt,
+        extinct: flown.extinct,
+        unseen_frames,
+        unseen_switches,
+    }
 }
 
 /// The sensor's own ceiling on tube precision: each reliable tube detection
@@ -259,24 +277,55 @@ pub fn nearest_tube(
     noise: &naps_geometry::MeasurementNoise,
     poses: &[Option<Pose2>],
 ) -> Counts {
+    let tubes: Vec<Option<usize>> = (0..field.positions.len()).map(Some).collect();
+    nearest_feature(field, input, truth, segment, noise, poses, (&field.positions, &tubes))
+}
+
+/// The sensor's ceiling in the **given** map: each reliable tube detection
+/// assigned, from the true pose, to the Mahalanobis-nearest feature of the
+/// run's a-priori map (the perturbed means, phantoms included), right when
+/// that feature stands for the detection's tube. With σ_m of the order of the
+/// tube spacing this is what an estimator that knew its pose exactly could
+/// reach on this map.
+pub fn ceiling_given(run: &RunData<'_>, noise: &naps_geometry::MeasurementNoise) -> Counts {
+    let RunData { dataset, field, input, truth, segment, draw, max_gap, .. } = *run;
+    let Some(log) = dataset.robot(input.robot) else { return Counts::default() };
+    let poses: Vec<Option<Pose2>> =
+        segment.frames(input).iter().map(|f| log.groundtruth.pose_at(f.time, max_gap)).collect();
+    let means: Vec<naps_geometry::Vec2> = draw.map.iter().map(|g| g.mean).collect();
+    nearest_feature(field, input, truth, segment, noise, &poses, (&means, &draw.map_tubes))
+}
+
+/// Nearest of `features` (positions, and the tube each stands for) per
+/// reliable tube detection, from `poses`.
+fn nearest_feature(
+    field: &Field,
+    input: &EstimatorInput,
+    truth: &[Vec<Truth>],
+    segment: &Segment,
+    noise: &naps_geometry::MeasurementNoise,
+    poses: &[Option<Pose2>],
+    (positions, tube_of): (&[naps_geometry::Vec2], &[Option<usize>]),
+) -> Counts {
     let mut c = Counts::default();
     for (i, (frame, pose)) in segment.frames(input).iter().zip(poses).enumerate() {
         let Some(pose) = *pose else { continue };
         for (d, t) in frame.detections.iter().zip(&truth[segment.start_frame + 1 + i]) {
             let Truth::Tube(k) = *t else { continue };
             c.reliable += 1;
-            let nearest = (0..field.positions.len()).min_by(|&a, &b| {
+            let nearest = (0..positions.len()).min_by(|&a, &b| {
                 let m = |q: usize| {
-                    let z = naps_geometry::sensor::observe(&pose, &field.positions[q]);
+                    let z = naps_geometry::sensor::observe(&pose, &positions[q]);
                     let r = noise.at(z.range);
                     let (dr, db) = (d.range - z.range, wrap_angle(d.bearing - z.bearing));
                     dr * dr / r[(0, 0)] + db * db / r[(1, 1)]
                 };
                 m(a).total_cmp(&m(b))
             });
+            let tube = nearest.and_then(|n| tube_of[n]);
             c.matched += 1;
-            c.correct += u64::from(nearest == Some(k));
-            c.correct_cluster += u64::from(nearest.is_some_and(|n| field.cluster[n] == field.cluster[k]));
+            c.correct += u64::from(tube == Some(k));
+            c.correct_cluster += u64::from(tube.is_some_and(|n| field.cluster[n] == field.cluster[k]));
         }
     }
     c

@@ -162,7 +162,9 @@ fn the_scores_of_a_hand_built_run() {
     // The end (0.2, 0, 0) is 0.1 m and 0.05 rad from known's, but the final
     // precision over the last 30 s (frames 1015 … 1045: 2 right of 4 matched)
     // is 0.5 < 0.9: no success. Against the truth: 0.2 m ≤ 0.3 m.
-    assert_eq!((s.success, s.success_gt), (Some(false), true));
+    // Cluster precision over the window is 3 of 4 (T1 → T0 is the right
+    // cluster, the unknown matched is not): 0.75 < 0.9, no success either.
+    assert_eq!((s.success, s.success_tube, s.success_gt), (Some(false), Some(false), true));
     // Every frame sees T0 at range 2 m, bearing 0: no frame without a tube in view.
     assert_eq!((s.unseen_frames, s.unseen_switches), (0, 0));
     assert!(!s.extinct);
@@ -172,8 +174,21 @@ fn the_scores_of_a_hand_built_run() {
     let mut b = a.clone();
     b.final_[1][0] = Assigned::Map(1);
     b.final_[2][0] = Assigned::New;
-    assert_eq!(score(&data, &b, Some(&known)).success, Some(true));
+    let sb = score(&data, &b, Some(&known));
+    assert_eq!((sb.success, sb.success_tube), (Some(true), Some(true)));
     assert_eq!(score(&data, &b, None).success, None);
+    assert_eq!(score(&data, &b, None).success_tube, None);
+    // T1 → map 0 again (the right cluster, the wrong tube) with the unknown
+    // left new: window tube precision 2 of 3 < 0.9, cluster 3 of 3 — a
+    // success under the second round's rule only.
+    let mut e = b.clone();
+    e.final_[1][0] = Assigned::Map(0);
+    let se = score(&data, &e, Some(&known));
+    assert_eq!((se.success, se.success_tube), (Some(true), Some(false)));
+    // The same associations 0.31 m off known's end: neither.
+    let mut f = e.clone();
+    f.poses[4] = Some(p(0.41, 0.0, 0.0));
+    assert_eq!(score(&data, &f, Some(&known)).success, Some(false));
     // 0.31 m from known's end and 0.41 m from the truth: neither.
     let mut c = b.clone();
     c.poses[4] = Some(p(0.41, 0.0, 0.0));
@@ -183,4 +198,37 @@ fn the_scores_of_a_hand_built_run() {
     let mut d = b;
     d.extinct = true;
     assert_eq!(score(&data, &d, Some(&known)).ate, None);
+}
+
+#[test]
+fn the_ceiling_in_the_given_map_by_hand() {
+    // Every detection is at (2, 0) from the origin, where T0 stands. Reliable
+    // tube detections: T0, T1, T2, T0, T2.
+    let (dataset, field, input, truth, fov) = (dataset(), field(), input(), truth(), fov());
+    let segment = Segment { robot: 1, index: 0, start_frame: 0, end_frame: 5, start_truth: Pose2::identity() };
+    let noise = naps_geometry::MeasurementNoise::constant(Mat2::new(0.01, 0.0, 0.0, 1e-4));
+    let g = |x: f64, y: f64| Gaussian2::new(Vec2::new(x, y), Mat2::identity() * 0.01).unwrap();
+    // The true map: nearest is T0 for all five — right for the two T0s, the
+    // right cluster for T1 too.
+    let exact = draw();
+    let want = Counts { reliable: 5, matched: 5, correct: 2, correct_cluster: 3, robot: 0, robot_matched: 0 };
+    assert_eq!(ceiling_given(&run(&dataset, &field, &input, &truth, &segment, &exact, &fov), &noise), want);
+    assert_eq!(ceiling(&dataset, &field, &input, &truth, &segment, &noise, 0.25), want);
+    // A perturbed map that swapped T0 and T1: the nearest feature now stands
+    // for T1 — right for the one T1, the right cluster for T0, T1, T0.
+    let swapped = Draw { map: vec![g(2.0, 0.3), g(2.0, 0.0), g(5.0, 5.0)], ..draw() };
+    assert_eq!(
+        ceiling_given(&run(&dataset, &field, &input, &truth, &segment, &swapped, &fov), &noise),
+        Counts { correct: 1, ..want }
+    );
+    // A phantom where T0 stands (T0's own feature pushed 0.1 m away): nothing is right.
+    let phantom = Draw {
+        map: vec![g(2.1, 0.0), g(2.0, 0.3), g(5.0, 5.0), g(2.0, 0.0)],
+        map_tubes: vec![Some(0), Some(1), Some(2), None],
+        ..draw()
+    };
+    assert_eq!(
+        ceiling_given(&run(&dataset, &field, &input, &truth, &segment, &phantom, &fov), &noise),
+        Counts { correct: 0, correct_cluster: 0, ..want }
+    );
 }
