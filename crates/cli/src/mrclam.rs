@@ -213,7 +213,7 @@ struct RunArgs {
     known_robust: String,
 
     /// The kidnapped variant: the believed pose jumps mid-segment by an offset drawn from N(0, diag(P², P², H²)) (robot frame; P metres, H radians).
-    #[arg(long, value_name = "P,H", value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_name = "P,H", value_delimiter = ',')]
     kidnap: Option<Vec<f64>>,
 
     /// Write the report (summary, paired comparisons, every run) as JSON.
