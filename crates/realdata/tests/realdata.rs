@@ -229,7 +229,8 @@ fn the_reliability_diagram_counts_every_opportunity_once_per_model() {
     assert_eq!(drop.opportunities + keep.occluded, keep.opportunities);
     assert!(drop.detected <= keep.detected);
     for r in [&keep, &drop] {
-        assert_eq!(r.models.len(), 3);
+        // scalar, table, two_state, conditional, and its leave-one-robot-out (two robots here).
+        assert_eq!(r.models.len(), 5);
         for m in &r.models {
             assert_eq!(m.bins.len(), BINS);
             let n: u64 = m.bins.iter().map(|b| b.observed.n).sum();
