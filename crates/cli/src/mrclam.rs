@@ -19,8 +19,11 @@ a-priori map (true tubes + N(0, map-sigma^2)) and an uncertain start (true pose 
 N(0, P0)), every estimator on the same draw (paired). Association is scored against the
 barcodes, pose against the Vicon truth (docs/REALDATA.md defines every column). The camera
 is the --profile (default: the committed dataset-6 calibration, used unchanged on every
-dataset). `known` reads the barcodes (the upper bound); with --detections landmarks the
-other robots are removed by their barcode class (an oracle).
+dataset). `known` reads the barcodes (the upper bound; its own --known-gate, 0.999, and
+robust handling, --known-robust); with --detections landmarks the other robots are removed
+by their barcode class (an oracle). --kidnap P,H makes the believed pose jump mid-segment.
+--associations FILE writes every detection and what each estimator made of it (JSON lines,
+docs/OUTPUT.md), so that anyone can rescore a run from it and the raw barcodes.
 
 `reliability` checks the detection models against what the camera did: for every tube in
 every clock frame inside the field of view (seen from the Vicon pose, occluded ones kept),
