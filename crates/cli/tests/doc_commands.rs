@@ -99,6 +99,8 @@ fn sample(sub: &str, flag: Option<&str>, word: &str) -> Option<&'static str> {
         (Some("--svg"), _) => "out/doc.svg",
         (Some("--seeds"), _) => "2",
         (Some("--json"), _) => "out/doc.json",
+        (Some("--associations"), _) => "out/doc.associations.jsonl",
+        (Some("--kidnap"), _) => "1,0.3",
         (Some("--map-sigma"), _) => "0.1",
         (Some("--start-sigma"), _) => "1",
         (Some("--flight-cache"), _) => "out/flights",
