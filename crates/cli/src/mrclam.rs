@@ -19,8 +19,11 @@ a-priori map (true tubes + N(0, map-sigma^2)) and an uncertain start (true pose 
 N(0, P0)), every estimator on the same draw (paired). Association is scored against the
 barcodes, pose against the Vicon truth (docs/REALDATA.md defines every column). The camera
 is the --profile (default: the committed dataset-6 calibration, used unchanged on every
-dataset). `known` reads the barcodes (the upper bound); with --detections landmarks the
-other robots are removed by their barcode class (an oracle).
+dataset). `known` reads the barcodes (the upper bound; its own --known-gate, 0.999, and
+robust handling, --known-robust); with --detections landmarks the other robots are removed
+by their barcode class (an oracle). --kidnap P,H makes the believed pose jump mid-segment.
+--associations FILE writes every detection and what each estimator made of it (JSON lines,
+docs/OUTPUT.md), so that anyone can rescore a run from it and the raw barcodes.
 
 `reliability` checks the detection models against what the camera did: for every tube in
 every clock frame inside the field of view (seen from the Vicon pose, occluded ones kept),
@@ -204,9 +207,25 @@ struct RunArgs {
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
 
+    /// The gate of `known`'s labelled pairs, a probability (docs/REALDATA.md, "A sound `known`"; the first round's was 0.95).
+    #[arg(long, default_value_t = DEFAULTS.known.gate)]
+    known_gate: f64,
+
+    /// `known`'s robust handling (Huber-weighted tail, recovery of a drifted state): on, or off (the plain gated EKF).
+    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
+    known_robust: String,
+
+    /// The kidnapped variant: the believed pose jumps mid-segment by an offset drawn from N(0, diag(P², P², H²)) (robot frame; P metres, H radians).
+    #[arg(long, value_name = "P,H", value_delimiter = ',')]
+    kidnap: Option<Vec<f64>>,
+
     /// Write the report (summary, paired comparisons, every run) as JSON.
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
+
+    /// Write every run's per-detection associations as JSON lines (docs/OUTPUT.md): per run, estimator and frame with a detection, each detection's time, range, bearing and what the ML hypothesis made of it.
+    #[arg(long, value_name = "FILE")]
+    associations: Option<PathBuf>,
 
     /// Write an SVG of the first draw of the first N segments of each robot into --svg-dir.
     #[arg(long, value_name = "N", default_value_t = DEFAULTS.pictures)]
@@ -277,7 +296,9 @@ fn realdata_failure(e: realdata::RealDataError) -> Failure {
             let flag = match what {
                 "start_sigma (position)" => "--start-sigma".to_string(),
                 "start_sigma (heading)" => "--start-heading-sigma".to_string(),
-                "seeds" | "map_sigma" | "segment_every" | "horizon" | "skip" | "match_weight" | "estimators" => {
+                "kidnap (position)" | "kidnap (heading)" => "--kidnap".to_string(),
+                "seeds" | "map_sigma" | "segment_every" | "horizon" | "skip" | "match_weight" | "estimators"
+                | "known_gate" => {
                     format!("--{}", what.replace('_', "-"))
                 }
                 _ => return Failure::config(format!("{what} = {value}: {rule}")),
@@ -318,7 +339,7 @@ fn run_reliability(a: ReliabilityArgs) -> Result<(), Failure> {
 }
 
 fn run_run(a: RunArgs) -> Result<(), Failure> {
-    let mut outputs = files(&[("--json", &a.json)]);
+    let mut outputs = files(&[("--json", &a.json), ("--associations", &a.associations)]);
     if a.svg > 0 {
         outputs.push(("--svg-dir", &a.svg_dir, OutKind::Dir));
     }
@@ -354,6 +375,13 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
         } else {
             naps_hypotheses::Unmatched::Clutter
         },
+        known: realdata::fly::KnownOptions { gate: a.known_gate, robust: a.known_robust == "on" },
+        kidnap: match a.kidnap.as_deref() {
+            None => None,
+            Some([p, h]) => Some([*p, *h]),
+            Some(v) => return Err(Failure::config(format!("--kidnap {v:?}: expected two numbers P,H"))),
+        },
+        associations: a.associations.is_some(),
         pictures: a.svg,
         base: super::common::load_config(a.config.as_deref())?,
         ..RealDataOptions::default()
@@ -391,6 +419,14 @@ fn run_run(a: RunArgs) -> Result<(), Failure> {
     if let Some(path) = &a.json {
         write_json(path, &RunJson { report: &report, reordered })?;
         out.push_str(&format!("report:   {}\n", path.display()));
+    }
+    if let Some(path) = &a.associations {
+        let mut text = report.associations.join("\n");
+        if !text.is_empty() {
+            text.push('\n');
+        }
+        write_atomic(path, text.as_bytes())?;
+        out.push_str(&format!("associations: {} ({} lines)\n", path.display(), report.associations.len()));
     }
     print!("{out}");
     Ok(())

@@ -36,6 +36,7 @@
 //! | `nn`, `jcbb` | one EKF, nearest neighbour / JCBB | detections |
 //! | `pos`, `ums`, `naps` | the tree, the thesis' scorers (scalar `v̂`, a symmetric sector bounding the field of view) | detections |
 //! | `naps_pd` | the tree, NI from the calibrated `P_D(r, b)` with the robot's blind mask and two-state misses | detections + the profile |
+pub mod associations;
 pub mod fly;
 pub mod pd;
 pub mod picture;
@@ -222,6 +223,13 @@ pub struct RealDataOptions {
     pub children: naps_hypotheses::Children,
     /// What an unmatched detection becomes in the trees.
     pub unmatched: naps_hypotheses::Unmatched,
+    /// How `known` treats its labelled pairs (gate, robust handling).
+    pub known: fly::KnownOptions,
+    /// The kidnapped variant: σ of the believed pose's jump mid-segment,
+    /// position (m) and heading (rad); `None`: no jump.
+    pub kidnap: Option<[f64; 2]>,
+    /// Keep every run's per-detection associations ([`report::Report::associations`]).
+    pub associations: bool,
     /// Draw an SVG of the first draw of this many segments per robot.
     pub pictures: usize,
     /// The estimator keys (`estimator.*`, `negative_info.*`); the sensor keys come from the profile.
@@ -246,6 +254,9 @@ impl Default for RealDataOptions {
             match_weight: 6.0,
             children: naps_hypotheses::Children::Best(30),
             unmatched: naps_hypotheses::Unmatched::Clutter,
+            known: fly::KnownOptions::default(),
+            kidnap: None,
+            associations: false,
             pictures: 0,
             base: Config::baseline(),
         }
@@ -267,8 +278,18 @@ impl RealDataOptions {
                 rule: "must be at most 1000000",
             });
         }
-        if !(self.map_sigma.is_finite() && self.map_sigma > 0.0) {
-            return bad("map_sigma", self.map_sigma, "must be finite and > 0");
+        if !(self.map_sigma.is_finite() && self.map_sigma >= 0.0) {
+            return bad("map_sigma", self.map_sigma, "must be finite and >= 0");
+        }
+        if !(self.known.gate > 0.0 && self.known.gate < 1.0) {
+            return bad("known_gate", self.known.gate, "must be within (0, 1)");
+        }
+        if let Some([p, h]) = self.kidnap {
+            for (what, v) in [("kidnap (position)", p), ("kidnap (heading)", h)] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return bad(what, v, "must be finite and >= 0");
+                }
+            }
         }
         for (what, v) in
             [("start_sigma (position)", self.start_sigma[0]), ("start_sigma (heading)", self.start_sigma[1])]
@@ -293,6 +314,19 @@ impl RealDataOptions {
         }
         Ok(())
     }
+}
+
+/// Which run a flight belongs to.
+#[derive(Debug, Clone, Copy)]
+pub struct RunIdentity {
+    /// The run index.
+    pub run: u64,
+    /// The robot.
+    pub robot: u32,
+    /// Its segment.
+    pub segment: usize,
+    /// The draw within the segment.
+    pub seed: u64,
 }
 
 /// Builds the `naps_pd` tree configuration of one robot (the detection
@@ -328,6 +362,7 @@ pub fn run(
     };
     let mut rows = Vec::new();
     let mut pictures = Vec::new();
+    let mut lines = Vec::new();
     let mut run_index = 0u64;
     for &robot in &robots {
         let (input, labels) = split(dataset, robot, &FrameOptions::default())?;
@@ -346,6 +381,7 @@ pub fn run(
             set: options.detections,
             children: options.children,
             unmatched: options.unmatched,
+            known: options.known,
         };
         let jobs: Vec<(usize, u64, u64)> = (0..segments.len())
             .flat_map(|s| (0..options.seeds).map(move |k| (s, k)))
@@ -358,7 +394,7 @@ pub fn run(
         let drawn = [RealEstimator::NapsPd, RealEstimator::Naps, RealEstimator::Pos]
             .into_iter()
             .find(|e| options.estimators.contains(e));
-        type Job = (Vec<RunRow>, Option<(String, String)>);
+        type Job = (Vec<RunRow>, Option<(String, String)>, Vec<String>);
         let out: Result<Vec<Job>, RealDataError> = jobs
             .par_iter()
             .map(|&(s, k, r)| {
@@ -403,6 +439,16 @@ pub fn run(
                     )),
                     _ => None,
                 };
+                let ceiling_given = score::ceiling_given(&run, &noise);
+                let id = RunIdentity { run: r, robot, segment: s, seed: k };
+                let lines = if options.associations {
+                    flown
+                        .iter()
+                        .flat_map(|(e, f, _)| associations::lines(&id, *e, f, &input, segment, &draw, &field))
+                        .collect()
+                } else {
+                    Vec::new()
+                };
                 let rows = flown
                     .iter()
                     .map(|(e, f, secs)| RunRow {
@@ -419,15 +465,17 @@ pub fn run(
                         times: segment.frames(&input).iter().map(|fr| fr.time - segment.start_time(&input)).collect(),
                         ceiling,
                         ceiling_known: from_known,
+                        ceiling_given,
                         seconds: *secs,
                     })
                     .collect();
-                Ok((rows, picture))
+                Ok((rows, picture, lines))
             })
             .collect();
-        for (r, p) in out? {
+        for (r, p, l) in out? {
             rows.extend(r);
             pictures.extend(p);
+            lines.extend(l);
         }
     }
     if rows.is_empty() {
@@ -439,5 +487,6 @@ pub fn run(
     }
     let mut report = Report::new(rows, options);
     report.pictures = pictures;
+    report.associations = lines;
     Ok(report)
 }
