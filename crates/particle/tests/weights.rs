@@ -175,6 +175,11 @@ fn assert_invalid(result: Result<ParticleFilter, ParticleError>, field: &str) {
             assert!(what.contains(field), "{what} should name {field}")
         }
         Err(ParticleError::NotPositiveSemiDefinite { what, .. }) => assert!(what.contains(field)),
+        // The measurement noise is checked by `MeasurementNoise::validate` (naps-geometry), its one check.
+        Err(ParticleError::Geometry(
+            naps_geometry::GeometryError::NonFinite { what, .. }
+            | naps_geometry::GeometryError::OutOfRange { what, .. },
+        )) => assert!(what.contains(field), "{what} should name {field}"),
         other => panic!("expected an error naming {field}, got {other:?}"),
     }
 }
