@@ -4,6 +4,8 @@
 //! wanted two separate words. Errors name the flag and the value, exit 2.
 #![allow(clippy::unwrap_used)]
 
+#[path = "support/excerpt_run.rs"]
+mod excerpt_run;
 use std::process::{Command, Output};
 
 fn naps(args: &[&str]) -> Output {
@@ -138,24 +140,7 @@ fn base_invocation(sub: &str) -> Option<Vec<&'static str>> {
         "ablate" => vec!["ablate", ablation, "--measure", "baseline", "--missions", "1", "--out", "abl"],
         "mrclam calibrate" => vec!["mrclam", "calibrate", "--data", data],
         "mrclam reliability" => vec!["mrclam", "reliability", "--data", data, "--robots", "2"],
-        "mrclam run" => vec![
-            "mrclam",
-            "run",
-            "--data",
-            data,
-            "--robots",
-            "2",
-            "--seeds",
-            "1",
-            "--horizon",
-            "30",
-            "--segment-every",
-            "10",
-            "--skip",
-            "5",
-            "--estimators",
-            "dr",
-        ],
+        "mrclam run" => excerpt_run::short_run(data, &["--estimators", "dr"]),
         _ => return None,
     })
 }

@@ -5,6 +5,8 @@
 //! the small messages of the newcomer trial (D6–D9, D14, D22, D26).
 #![allow(clippy::unwrap_used)]
 
+#[path = "support/excerpt_run.rs"]
+mod excerpt_run;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -181,29 +183,7 @@ fn records_out_of_time_order_are_counted_where_a_user_sees_them() {
         out.contains("input:    1 record(s) out of time order, re-sorted by time: copy/Robot2_Groundtruth.dat 1"),
         "{out}"
     );
-    let o = naps_in(
-        &dir,
-        &[
-            "mrclam",
-            "run",
-            "--data",
-            "copy",
-            "--robots",
-            "2",
-            "--seeds",
-            "1",
-            "--horizon",
-            "30",
-            "--segment-every",
-            "10",
-            "--skip",
-            "5",
-            "--estimators",
-            "dr",
-            "--json",
-            "r.json",
-        ],
-    );
+    let o = naps_in(&dir, &excerpt_run::short_run("copy", &["--estimators", "dr", "--json", "r.json"]));
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("1 record(s) out of time order"), "{}", stderr(&o));
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("r.json")).unwrap()).unwrap();
@@ -212,31 +192,7 @@ fn records_out_of_time_order_are_counted_where_a_user_sees_them() {
     // The table has its legend; --svg with no estimator that is drawn says so.
     let table = String::from_utf8_lossy(&o.stdout);
     assert!(table.contains("prec%: tube precision") && table.contains("— : undefined"), "{table}");
-    let o = naps_in(
-        &dir,
-        &[
-            "mrclam",
-            "run",
-            "--data",
-            "copy",
-            "--robots",
-            "2",
-            "--seeds",
-            "1",
-            "--horizon",
-            "30",
-            "--segment-every",
-            "10",
-            "--skip",
-            "5",
-            "--estimators",
-            "dr",
-            "--svg",
-            "1",
-            "--svg-dir",
-            "pics",
-        ],
-    );
+    let o = naps_in(&dir, &excerpt_run::short_run("copy", &["--estimators", "dr", "--svg", "1", "--svg-dir", "pics"]));
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("--svg 1 drew nothing"), "{}", stderr(&o));
     // A negative value reaches the validation, which names the flag.

@@ -8,6 +8,8 @@
 //! without its line in OUTPUT.md fails here.
 #![allow(clippy::unwrap_used, clippy::panic)]
 
+#[path = "support/excerpt_run.rs"]
+mod excerpt_run;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -74,27 +76,7 @@ fn every_field_of_the_mission_trace_is_documented() {
 fn every_field_of_the_mrclam_reports_is_documented() {
     let data = root().join("fixtures/mrclam/dataset6-excerpt");
     let data = data.to_str().unwrap();
-    let run = write_json(
-        &[
-            "mrclam",
-            "run",
-            "--data",
-            data,
-            "--json",
-            "r.json",
-            "--horizon",
-            "30",
-            "--segment-every",
-            "10",
-            "--skip",
-            "5",
-            "--seeds",
-            "1",
-            "--robots",
-            "2",
-        ],
-        "r.json",
-    );
+    let run = write_json(&excerpt_run::short_run(data, &["--json", "r.json"]), "r.json");
     let names: Vec<&str> =
         run["summaries"].as_array().unwrap().iter().map(|s| s["estimator"].as_str().unwrap()).collect();
     assert!(names.contains(&"dr"), "the JSON names an estimator as the command line does: {names:?}");

@@ -261,10 +261,20 @@ pub fn ceiling(
     noise: &naps_geometry::MeasurementNoise,
     max_gap: f64,
 ) -> Counts {
-    let Some(log) = dataset.robot(input.robot) else { return Counts::default() };
-    let poses: Vec<Option<Pose2>> =
-        segment.frames(input).iter().map(|f| log.groundtruth.pose_at(f.time, max_gap)).collect();
+    let Some(poses) = true_poses(dataset, input, segment, max_gap) else { return Counts::default() };
     nearest_tube(field, input, truth, segment, noise, &poses)
+}
+
+/// The ground-truth pose at each frame of `segment` (`None` where the truth
+/// has a gap longer than `max_gap`); `None` when the robot has no log.
+fn true_poses(
+    dataset: &Dataset,
+    input: &EstimatorInput,
+    segment: &Segment,
+    max_gap: f64,
+) -> Option<Vec<Option<Pose2>>> {
+    let log = dataset.robot(input.robot)?;
+    Some(segment.frames(input).iter().map(|f| log.groundtruth.pose_at(f.time, max_gap)).collect())
 }
 
 /// The same from the poses `poses` (one per frame flown) instead of the
@@ -290,9 +300,7 @@ pub fn nearest_tube(
 /// reach on this map.
 pub fn ceiling_given(run: &RunData<'_>, noise: &naps_geometry::MeasurementNoise) -> Counts {
     let RunData { dataset, field, input, truth, segment, draw, max_gap, .. } = *run;
-    let Some(log) = dataset.robot(input.robot) else { return Counts::default() };
-    let poses: Vec<Option<Pose2>> =
-        segment.frames(input).iter().map(|f| log.groundtruth.pose_at(f.time, max_gap)).collect();
+    let Some(poses) = true_poses(dataset, input, segment, max_gap) else { return Counts::default() };
     let means: Vec<naps_geometry::Vec2> = draw.map.iter().map(|g| g.mean).collect();
     nearest_feature(field, input, truth, segment, noise, &poses, (&means, &draw.map_tubes))
 }
