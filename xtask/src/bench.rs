@@ -5,11 +5,14 @@
 //! 2. Builds the release `naps` binary and measures missions per second per
 //!    scorer with `naps run` on one thread (`RAYON_NUM_THREADS=1`) and on
 //!    all cores (wall time of the process).
-//! 3. Runs the example `mission_timings` (`crates/devsupport/examples/`),
+//! 3. Counts the instructions per mission of each scorer on one thread
+//!    (`bench/bench_instructions.rs`: `perf stat`, or callgrind where the
+//!    hardware counter is not exposed), the measure the load does not move.
+//! 4. Runs the example `mission_timings` (`crates/devsupport/examples/`),
 //!    which times every mission alone on one thread: median, mean, p90, max
 //!    per scorer over the baseline missions, and the mean cost per mission at
 //!    every point and series of the six thesis sweeps (the thesis' §4.2–4.3, docs/RESULTS.md).
-//! 4. The projection: per figure `Σ_points Σ_series n × mean ms`, divided by
+//! 5. The projection: per figure `Σ_points Σ_series n × mean ms`, divided by
 //!    the parallel speedup measured in 2 (or by the core count), with a 95 %
 //!    interval from the sampling error of the per-point means.
 //!
@@ -19,6 +22,7 @@
 
 // Helper modules of this task live in `bench/`, so that `main.rs` only knows `bench`.
 mod bench_criterion;
+mod bench_instructions;
 mod bench_json;
 
 use crate::util::{Failure, cargo, output_of, target_dir, workspace_root};
@@ -45,6 +49,9 @@ OPTIONS:
                          (filters out interference on a loaded machine; default 1)
     --no-runs            Skip the `naps run` throughput runs
     --no-projection      Skip the sweep timings and the projection
+    --instructions N     Missions per scorer counted for instructions per mission (missions 0..N
+                         of seed 1, one thread; default 10, as docs/PERFORMANCE.md's tables)
+    --no-instructions    Skip the instruction counts (perf stat, else callgrind: ~2 min)
     --timings FILE       Format a saved `mission_timings` JSON instead of measuring
                          (e.g. one made at an older commit; skips the runs)
     --save-timings FILE  Keep the raw `mission_timings` JSON (for a later `--timings FILE`)
@@ -54,7 +61,9 @@ OPTIONS:
     -h, --help           Print this help
 
 Timings are the thread's CPU time (robust to other processes), except the `naps run`
-throughput, which is wall time. The report starts with the load average.
+throughput, which is wall time. Instructions per mission (perf stat -e instructions:u, or
+callgrind where the hardware counter is not exposed) do not move with the load: judge a change
+by them on a shared machine. The report starts with the load average.
 ";
 
 pub(crate) struct Options {
@@ -65,6 +74,7 @@ pub(crate) struct Options {
     repeat: u64,
     runs: bool,
     projection: bool,
+    instructions: Option<u64>,
     out: Option<PathBuf>,
     timings: Option<PathBuf>,
     save_timings: Option<PathBuf>,
@@ -82,6 +92,7 @@ pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
         repeat: 1,
         runs: true,
         projection: true,
+        instructions: Some(10),
         out: None,
         timings: None,
         save_timings: None,
@@ -110,6 +121,8 @@ pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
             "--repeat" => o.repeat = number(it.next(), "--repeat")?,
             "--no-runs" => o.runs = false,
             "--no-projection" => o.projection = false,
+            "--instructions" => o.instructions = Some(number(it.next(), "--instructions")?),
+            "--no-instructions" => o.instructions = None,
             "--out" => o.out = Some(it.next().ok_or_else(|| Failure::usage("--out needs a file"))?.into()),
             "--save-timings" => {
                 o.save_timings = Some(it.next().ok_or_else(|| Failure::usage("--save-timings needs a file"))?.into());
@@ -117,6 +130,7 @@ pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
             "--timings" => {
                 o.timings = Some(it.next().ok_or_else(|| Failure::usage("--timings needs a file"))?.into());
                 o.runs = false;
+                o.instructions = None;
             }
             "--criterion" => {
                 let rest: Vec<String> = it.by_ref().cloned().collect();
@@ -130,6 +144,36 @@ pub(crate) fn parse(args: &[String]) -> Result<Option<Options>, Failure> {
         }
     }
     Ok(Some(o))
+}
+
+/// The instructions-per-mission table of every tree scorer, against the
+/// targets of the second performance round (NAPS ≤ 65 M, POS ≤ 30 M).
+fn instructions_section(naps: &Path, missions: u64) -> String {
+    let mut t = format!(
+        "## Instructions per mission, one thread (`naps run -n {missions}`, missions 0..{missions} of seed 1)\n\n\
+         User-space instructions of the whole run divided by {missions} (the start, ≈ 1 M, included): \
+         the yardstick of docs/PERFORMANCE.md, which the load does not move.\n\n\
+         | scorer | M instructions/mission | counter | target |\n|---|---:|---|---|\n"
+    );
+    for (scorer, target) in [("pos", Some(30.0)), ("naps", Some(65.0)), ("ums", None)] {
+        eprintln!("counting instructions: naps run -n {missions} --scorers {scorer} (one thread) …");
+        match bench_instructions::count(naps, missions, scorer) {
+            Ok((n, counter)) => {
+                let m = n as f64 / missions as f64 / 1e6;
+                let verdict = match target {
+                    Some(x) if m <= x => format!("≤ {x:.0} M: met"),
+                    Some(x) => format!("≤ {x:.0} M: not met"),
+                    None => String::new(),
+                };
+                let _ = writeln!(t, "| {scorer} | {m:.1} | {} | {verdict} |", counter.name());
+            }
+            Err(e) => {
+                let _ = writeln!(t, "| {scorer} | — | {e} | |");
+            }
+        }
+    }
+    t.push('\n');
+    t
 }
 
 /// Runs `cmd` with stderr discarded; its trimmed stdout when it succeeds.
@@ -357,7 +401,12 @@ pub fn main(args: &[String]) -> Result<(), Failure> {
             speedup = rows.iter().find(|r| r.name == "naps").map(|r| r.one / r.all);
         }
 
-        // 3. Per-mission timings.
+        // 3. Instructions per mission.
+        if let Some(n) = opt.instructions {
+            rep.say(&instructions_section(&naps, n));
+        }
+
+        // 4. Per-mission timings.
         eprintln!("timing missions one by one (example mission_timings)…");
         let mut cmd = Command::new(cargo());
         cmd.current_dir(&root).args([

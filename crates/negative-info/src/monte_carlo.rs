@@ -41,6 +41,16 @@
 //! features whose disc touches the sector while their mean lies outside it
 //! reach the exact ellipse test [`Sector::ellipse_meets`].
 //!
+//! The swept count ([`MonteCarlo::count_in_footprint`]) runs under a runtime
+//! SIMD dispatch (`pulp`, a safe API): compiled for AVX2 as well as for the
+//! x86-64 baseline, it takes the AVX2 version where the CPU has it (four
+//! `f64` lanes instead of SSE2's two). Every lane does the comparisons of
+//! [`Sector::contains_local`] on the same values, and Rust never contracts
+//! `a·b + c` into a fused multiply-add, so the count is the same integer on
+//! every CPU (`tests/swept.rs` checks it against the per-point test, bit for
+//! bit, on random cases; docs/PERFORMANCE.md measured
+//! −13 % of a baseline NAPS mission's instructions).
+//!
 //! Measured (criterion, release, x86-64 baseline SSE2, on a shared 2-core
 //! machine), sector R = 20 m, α = π/8, covariance `[[1.2, 0.3], [0.3, 0.8]]`:
 //! n = 128 with the mean in view ≈ 0.13 µs (the count loop vectorises to
@@ -375,6 +385,36 @@ impl MonteCarlo {
         let r2max = range * range;
         let ch = sector.cos_half_angle();
         let c2 = ch * ch;
+        let (zx, zy) = (&self.zx[..], &self.zy[..]);
+        let blocks = BlockCount { zx, zy, mean: (mx, my), l: (l11, l21, l22), apexes, r2max, c2, convex: ch >= 0.0 };
+        // The widest vectors the CPU has (AVX2 on x86-64 where present, else
+        // the baseline's SSE2); the same IEEE operations in every lane and no
+        // fused multiply-add (Rust never contracts `a * b + c`), so the same count.
+        pulp::Arch::new().dispatch(blocks) as usize
+    }
+}
+
+/// The block loop of [`MonteCarlo::count_in_footprint`], inlined into the
+/// SIMD dispatch so that it is compiled for each instruction set.
+struct BlockCount<'a> {
+    zx: &'a [f64],
+    zy: &'a [f64],
+    mean: (f64, f64),
+    l: (f64, f64, f64),
+    apexes: &'a [Vec2],
+    r2max: f64,
+    c2: f64,
+    convex: bool,
+}
+
+impl pulp::WithSimd for BlockCount<'_> {
+    type Output = u64;
+
+    // Every call below is `inline(always)`, so the whole loop is compiled
+    // inside the dispatcher's `#[target_feature]` function.
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> u64 {
+        let ((mx, my), (l11, l21, l22)) = (self.mean, self.l);
         let (mut px, mut py, mut hit) = ([0.0f64; BLOCK], [0.0f64; BLOCK], [0u64; BLOCK]);
         let mut count = 0u64;
         for (zx, zy) in self.zx.chunks(BLOCK).zip(self.zy.chunks(BLOCK)) {
@@ -386,12 +426,12 @@ impl MonteCarlo {
                 py[i] = my + (l21 * zx + l22 * zy);
             }
             hit.fill(0);
-            for a in apexes {
-                mark_in_sector(&mut hit, &px, &py, a, r2max, c2, ch >= 0.0);
+            for a in self.apexes {
+                mark_in_sector(&mut hit, &px, &py, a, self.r2max, self.c2, self.convex);
             }
             count += hit.iter().sum::<u64>();
         }
-        count as usize
+        count
     }
 }
 
@@ -401,7 +441,7 @@ impl MonteCarlo {
 // `!(r2 > r2max)` on purpose: the very comparison of `Sector::contains_local`
 // (NaN included), so the counts stay bit for bit.
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
-#[inline]
+#[inline(always)]
 fn mark_in_sector(
     hit: &mut [u64; BLOCK],
     px: &[f64; BLOCK],

@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Pools `naps mrclam run --json` reports of the same setting flown robot by robot.
+
+A long setting (the global localization of docs/REALDATA.md) is flown one robot
+per process, so that each finished robot is kept; this script gives the pooled
+numbers the report would have printed for `--robots 2,3,5` in one run:
+
+* per estimator: runs, success (Wilson 95 %), tube-level success, success
+  against the truth, final tube and cluster precision (pooled counts), the
+  median ATE over every run;
+* per pair: the paired success difference with its standard error
+  sqrt(b + c - (b - c)^2 / n) / n (crates/experiment/src/stats.rs,
+  PairedComparison), from the summed 2x2 tables, and McNemar's exact p.
+
+Usage: scripts/mrclam/pool.py REPORT.json [REPORT.json ...]
+"""
+import json
+import math
+import sys
+
+Z95 = 1.959963984540054
+
+
+def wilson(k, n, z=Z95):
+    if n == 0:
+        return (0.0, 0.0)
+    p = k / n
+    d = 1 + z * z / n
+    c = p + z * z / (2 * n)
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return (max(0.0, (c - h) / d), min(1.0, (c + h) / d))
+
+
+def mcnemar(b, c):
+    m = b + c
+    if m == 0:
+        return 1.0
+    k = min(b, c)
+    return min(1.0, 2 * sum(math.comb(m, i) for i in range(k + 1)) / 2**m)
+
+
+def main(paths):
+    reports = [json.load(open(p)) for p in paths]
+    settings = {json.dumps({k: v for k, v in r["setting"].items()}, sort_keys=True) for r in reports}
+    if len(settings) != 1:
+        sys.exit(f"error: the reports were flown with different settings: {sorted(settings)}")
+    rows = [row for r in reports for row in r["rows"]]
+    estimators = list(dict.fromkeys(row["estimator"] for row in rows))
+    print(f"pooled {len(paths)} reports: {', '.join(paths)}")
+    print(f"{'estim.':8} {'runs':>5} {'success% [95%]':>22} {'succTube%':>10} {'succGT%':>8} "
+          f"{'prec%':>6} {'cluster%':>9} {'ATE m':>6}")
+    for e in estimators:
+        mine = [row for row in rows if row["estimator"] == e]
+        n = len(mine)
+        s = sum(row["score"]["success"] for row in mine)
+        st = sum(row["score"]["success_tube"] for row in mine)
+        sg = sum(row["score"]["success_gt"] for row in mine)
+        matched = sum(row["score"]["final"]["matched"] for row in mine)
+        correct = sum(row["score"]["final"]["correct"] for row in mine)
+        cluster = sum(row["score"]["final"]["correct_cluster"] for row in mine)
+        # As the report's quantile: a dead run's ATE is infinite; element round((n - 1) / 2) of the sorted list.
+        ates = sorted(float("inf") if row["score"]["ate"] is None else row["score"]["ate"] for row in mine)
+        lo, hi = wilson(s, n)
+        ate = ates[math.floor((len(ates) - 1) * 0.5 + 0.5)] if ates else float("nan")
+        print(f"{e:8} {n:5} {100*s/n:6.1f} [{100*lo:5.1f},{100*hi:5.1f}] {100*st/n:10.1f} "
+              f"{100*sg/n:8.1f} {100*correct/max(matched,1):6.1f} {100*cluster/max(matched,1):9.1f} {ate:6.2f}")
+    pairs = {}
+    for r in reports:
+        for p in r["paired"]:
+            key = (p["a"], p["b"])
+            acc = pairs.setdefault(key, {"both": 0, "only_a": 0, "only_b": 0, "neither": 0})
+            for k in acc:
+                acc[k] += p["success"][k]
+    for (a, b), t in pairs.items():
+        n = sum(t.values())
+        if n == 0:
+            continue
+        bb, cc = t["only_a"], t["only_b"]
+        d = (bb - cc) / n
+        se = math.sqrt(max(0.0, bb + cc - (bb - cc) ** 2 / n)) / n
+        print(f"{a} - {b}: success {100*d:+.1f} points [{100*(d-Z95*se):+.1f}, {100*(d+Z95*se):+.1f}], "
+              f"McNemar p = {mcnemar(bb, cc):.3f} (n {n}; only {a} {bb}, only {b} {cc})")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 2:
+        sys.exit(__doc__)
+    main(sys.argv[1:])
