@@ -10,11 +10,24 @@ numbers the report would have printed for `--robots 2,3,5` in one run:
   median ATE over every run;
 * per pair: the paired success difference with its standard error
   sqrt(b + c - (b - c)^2 / n) / n (crates/experiment/src/stats.rs,
-  PairedComparison), from the summed 2x2 tables, and McNemar's exact p.
+  PairedComparison), from the summed 2x2 tables, and McNemar's exact p; the
+  final tube and cluster precision differences over segments, as the report
+  computes them (crates/realdata/src/report.rs).
 
-Usage: scripts/mrclam/pool.py REPORT.json [REPORT.json ...]
+A run's draw (map and start) comes from its index in the run's list of runs,
+which counts across the robots of one `--robots` list: a robot flown alone
+draws differently from the same robot inside `--robots 2,3,5`. Settings that
+are to be paired run by run (`--versus`) must be flown robot by robot both.
+
+With `--versus`, the reports after it are a second setting flown on the same
+draws (the same robots, segments and seeds: another profile, say); each
+estimator's success is then also paired across the two settings run by run,
+matched on (robot, segment, seed).
+
+Usage: scripts/mrclam/pool.py REPORT.json[.xz] [REPORT.json ...] [--versus REPORT.json ...]
 """
 import json
+import lzma
 import math
 import sys
 
@@ -39,8 +52,50 @@ def mcnemar(b, c):
     return min(1.0, 2 * sum(math.comb(m, i) for i in range(k + 1)) / 2**m)
 
 
+def load(path):
+    """A report, plain or xz-compressed (`.json.xz`, as committed in docs/results/mrclam/)."""
+    opener = lzma.open if path.endswith(".xz") else open
+    with opener(path, "rt") as f:
+        return json.load(f)
+
+
+def paired_line(label, wins):
+    """`wins`: (a, b) success pairs; the paired difference a - b with its interval."""
+    n = len(wins)
+    bb = sum(1 for a, b in wins if a and not b)
+    cc = sum(1 for a, b in wins if b and not a)
+    d = (bb - cc) / n
+    se = math.sqrt(max(0.0, bb + cc - (bb - cc) ** 2 / n)) / n
+    return (f"{label}: success {100*d:+.1f} points [{100*(d-Z95*se):+.1f}, {100*(d+Z95*se):+.1f}], "
+            f"McNemar p = {mcnemar(bb, cc):.3f} (n {n}; {bb} / {cc} discordant)")
+
+
+def versus(first, second):
+    """Each estimator's success paired across two pooled settings, run by run."""
+    def runs(paths):
+        out = {}
+        for p in paths:
+            for row in load(p)["rows"]:
+                out[(row["estimator"], row["robot"], row["segment"], row["seed"])] = row["score"]["success"]
+        return out
+    a, b = runs(first), runs(second)
+    for e in dict.fromkeys(k[0] for k in a):
+        keys = [k for k in a if k[0] == e and k in b]
+        if keys:
+            print(paired_line(f"{e}: first setting - second", [(a[k], b[k]) for k in keys]))
+
+
 def main(paths):
-    reports = [json.load(open(p)) for p in paths]
+    if "--versus" in paths:
+        k = paths.index("--versus")
+        first, second = paths[:k], paths[k + 1:]
+        main(first)
+        print()
+        main(second)
+        print()
+        versus(first, second)
+        return
+    reports = [load(p) for p in paths]
     settings = {json.dumps({k: v for k, v in r["setting"].items()}, sort_keys=True) for r in reports}
     if len(settings) != 1:
         sys.exit(f"error: the reports were flown with different settings: {sorted(settings)}")
@@ -64,6 +119,7 @@ def main(paths):
         ate = ates[math.floor((len(ates) - 1) * 0.5 + 0.5)] if ates else float("nan")
         print(f"{e:8} {n:5} {100*s/n:6.1f} [{100*lo:5.1f},{100*hi:5.1f}] {100*st/n:10.1f} "
               f"{100*sg/n:8.1f} {100*correct/max(matched,1):6.1f} {100*cluster/max(matched,1):9.1f} {ate:6.2f}")
+    by_run = {(row["estimator"], row["robot"], row["segment"], row["seed"]): row for row in rows}
     pairs = {}
     for r in reports:
         for p in r["paired"]:
@@ -80,6 +136,26 @@ def main(paths):
         se = math.sqrt(max(0.0, bb + cc - (bb - cc) ** 2 / n)) / n
         print(f"{a} - {b}: success {100*d:+.1f} points [{100*(d-Z95*se):+.1f}, {100*(d+Z95*se):+.1f}], "
               f"McNemar p = {mcnemar(bb, cc):.3f} (n {n}; only {a} {bb}, only {b} {cc})")
+        # As the report: per segment the mean of the runs' differences of final precision, then the
+        # mean over segments with its standard error (sample sd / sqrt(segments)).
+        for what, key in (("tube precision", "correct"), ("cluster precision", "correct_cluster")):
+            seg = {}
+            for (e, robot, segment, seed), row in by_run.items():
+                other = by_run.get((b, robot, segment, seed))
+                if e != a or other is None:
+                    continue
+                fa, fb = row["score"]["final"], other["score"]["final"]
+                if fa["matched"] == 0 or fb["matched"] == 0:
+                    continue
+                diff = fa[key] / fa["matched"] - fb[key] / fb["matched"]
+                seg.setdefault((robot, segment), []).append(diff)
+            means = [sum(v) / len(v) for v in seg.values()]
+            if len(means) > 1:
+                m = sum(means) / len(means)
+                sd = math.sqrt(sum((x - m) ** 2 for x in means) / (len(means) - 1))
+                h = Z95 * sd / math.sqrt(len(means))
+                print(f"    final {what} {100*m:+.1f} points [{100*(m-h):+.1f}, {100*(m+h):+.1f}] "
+                      f"(over {len(means)} segments)")
 
 
 if __name__ == "__main__":

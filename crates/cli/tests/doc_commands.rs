@@ -19,7 +19,9 @@
 //!    run` gets `--missions 5` (the documented n takes seconds to minutes),
 //!    `naps ablate` gets `--missions 1 --measure baseline`,
 //!    `naps sweep` gets `--missions 2` per shard instead of `--quick` or its
-//!    n (a sweep at its quick n takes tens of seconds). Parse-checked only,
+//!    n (a sweep at its quick n takes tens of seconds). A line that differs
+//!    from one already run only in its `--out DIR` is not flown again.
+//!    Parse-checked only,
 //!    with the reason printed: synopses and lines with placeholders (not
 //!    runnable as written), lines with shell variables (Slurm job templates),
 //!    and `naps merge` (it needs every shard of a finished sweep;
@@ -295,6 +297,20 @@ fn plan(c: &DocCommand) -> Plan {
     Plan::Run(args, c.stdout_to.clone(), note)
 }
 
+/// `args` without `--out DIR`.
+fn without_out(args: &[String]) -> Vec<String> {
+    let mut out = Vec::with_capacity(args.len());
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        if a == "--out" {
+            it.next();
+        } else {
+            out.push(a.clone());
+        }
+    }
+    out
+}
+
 fn flag_value<'a>(args: &'a [String], flag: &str) -> Option<&'a str> {
     args.iter().position(|a| a == flag).and_then(|k| args.get(k + 1)).map(String::as_str)
 }
@@ -383,7 +399,24 @@ fn cheap_documented_naps_commands_run() {
     let mut ordered: Vec<(Vec<String>, Run)> = runs.into_iter().collect();
     ordered.sort_by_key(|(_, run)| run.first);
     assert!(ordered.len() >= 15, "only {} runnable commands", ordered.len());
+    // A command that differs from one already run only in its output directory flies the same
+    // missions through the same code into another directory: it is parse-checked (above), not
+    // flown again (the seven documented `naps ablate … --out DIR` lines were half of this test).
+    let mut flown: BTreeMap<Vec<String>, Vec<String>> = BTreeMap::new();
     for (args, run) in &ordered {
+        if run.stdout_to.is_none() {
+            let mut same = without_out(args);
+            same.sort();
+            if let Some(first) = flown.get(&same) {
+                eprintln!(
+                    "not flown again: naps {} (the run of naps {} but for --out)",
+                    args.join(" "),
+                    first.join(" ")
+                );
+                continue;
+            }
+            flown.insert(same, args.clone());
+        }
         let started = std::time::Instant::now();
         let assert = snapbox::cmd::Command::new(env!("CARGO_BIN_EXE_naps"))
             .args(args)

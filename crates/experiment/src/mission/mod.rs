@@ -139,6 +139,10 @@ pub struct TraceStep {
     pub ml_associations: Vec<Association>,
     /// Rank of the hypothesis with the true association history, if alive.
     pub true_rank: Option<usize>,
+    /// Rank of the best hypothesis whose history is consistent with the
+    /// truth so far (no detection matched to a feature it did not come from;
+    /// new features allowed), if one is alive: `Some(0)` when the ML is.
+    pub consistent_rank: Option<usize>,
     /// `mission.plan = "active"`: the planner's decision made before this step, if it made one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub decision: Option<crate::planner::Decision>,
@@ -598,6 +602,7 @@ impl<'a> Flight<'a> {
             hypotheses: self.nav.len(),
             ml_associations: self.nav.associations_at(s.step).map(<[Association]>::to_vec).unwrap_or_default(),
             true_rank: self.true_rank(),
+            consistent_rank: self.nav.rank_where(&self.truth, Judgement::Consistent),
             decision: s.decision.clone(),
         }
     }
