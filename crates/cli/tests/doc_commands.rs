@@ -31,7 +31,8 @@
 //!    package. `cargo xtask …` lines are parsed by xtask's own parsers in
 //!    xtask's test (`xtask/src/doc_commands.rs`).
 //!
-//! About 2–3 s on 2 cores in the test profile (nearly all of it the end-to-end runs).
+//! About a minute on 2 cores in the test profile, nearly all of it the end-to-end runs (65 s
+//! before the `--out` rule above, on the idle machine).
 #![allow(clippy::unwrap_used)]
 
 #[path = "support/doc_commands.rs"]
