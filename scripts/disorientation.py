@@ -21,23 +21,13 @@ Usage: scripts/disorientation.py NAPS_BINARY MISSIONS [SCORER ...]   (default sc
 Prints one line per scorer: counts, rates with Wilson 95 % intervals, and success among them.
 """
 import json
-import math
 import os
 import subprocess
 import sys
 import tempfile
 
-Z95 = 1.959963984540054
-
-
-def wilson(k, n, z=Z95):
-    if n == 0:
-        return (0.0, 0.0)
-    p = k / n
-    d = 1 + z * z / n
-    c = p + z * z / (2 * n)
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return (max(0.0, (c - h) / d), min(1.0, (c + h) / d))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from stats import wilson  # noqa: E402  (scripts/stats.py)
 
 
 def passes(trace):

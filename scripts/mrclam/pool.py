@@ -9,8 +9,8 @@ numbers the report would have printed for `--robots 2,3,5` in one run:
   against the truth, final tube and cluster precision (pooled counts), the
   median ATE over every run;
 * per pair: the paired success difference with its standard error
-  sqrt(b + c - (b - c)^2 / n) / n (crates/experiment/src/stats.rs,
-  PairedComparison), from the summed 2x2 tables, and McNemar's exact p; the
+  sqrt(b + c - (b - c)^2 / n) / n (scripts/stats.py, as
+  crates/experiment/src/stats.rs), from the summed 2x2 tables, and McNemar's exact p; the
   final tube and cluster precision differences over segments, as the report
   computes them (crates/realdata/src/report.rs).
 
@@ -29,27 +29,11 @@ Usage: scripts/mrclam/pool.py REPORT.json[.xz] [REPORT.json ...] [--versus REPOR
 import json
 import lzma
 import math
+import os
 import sys
 
-Z95 = 1.959963984540054
-
-
-def wilson(k, n, z=Z95):
-    if n == 0:
-        return (0.0, 0.0)
-    p = k / n
-    d = 1 + z * z / n
-    c = p + z * z / (2 * n)
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return (max(0.0, (c - h) / d), min(1.0, (c + h) / d))
-
-
-def mcnemar(b, c):
-    m = b + c
-    if m == 0:
-        return 1.0
-    k = min(b, c)
-    return min(1.0, 2 * sum(math.comb(m, i) for i in range(k + 1)) / 2**m)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from stats import Z95, mcnemar, paired, wilson  # noqa: E402  (scripts/stats.py)
 
 
 def load(path):
@@ -64,9 +48,8 @@ def paired_line(label, wins):
     n = len(wins)
     bb = sum(1 for a, b in wins if a and not b)
     cc = sum(1 for a, b in wins if b and not a)
-    d = (bb - cc) / n
-    se = math.sqrt(max(0.0, bb + cc - (bb - cc) ** 2 / n)) / n
-    return (f"{label}: success {100*d:+.1f} points [{100*(d-Z95*se):+.1f}, {100*(d+Z95*se):+.1f}], "
+    d, lo, hi = paired(bb, cc, n)
+    return (f"{label}: success {100*d:+.1f} points [{100*lo:+.1f}, {100*hi:+.1f}], "
             f"McNemar p = {mcnemar(bb, cc):.3f} (n {n}; {bb} / {cc} discordant)")
 
 
@@ -132,9 +115,8 @@ def main(paths):
         if n == 0:
             continue
         bb, cc = t["only_a"], t["only_b"]
-        d = (bb - cc) / n
-        se = math.sqrt(max(0.0, bb + cc - (bb - cc) ** 2 / n)) / n
-        print(f"{a} - {b}: success {100*d:+.1f} points [{100*(d-Z95*se):+.1f}, {100*(d+Z95*se):+.1f}], "
+        d, lo, hi = paired(bb, cc, n)
+        print(f"{a} - {b}: success {100*d:+.1f} points [{100*lo:+.1f}, {100*hi:+.1f}], "
               f"McNemar p = {mcnemar(bb, cc):.3f} (n {n}; only {a} {bb}, only {b} {cc})")
         # As the report: per segment the mean of the runs' differences of final precision, then the
         # mean over segments with its standard error (sample sd / sqrt(segments)).

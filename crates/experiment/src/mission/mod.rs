@@ -408,6 +408,12 @@ impl<'a> Flight<'a> {
         self.nav.rank_where(&self.truth, Judgement::Exact)
     }
 
+    /// Rank (0 = ML) of the best hypothesis whose history is consistent
+    /// with the truth so far, if one is alive.
+    fn consistent_rank(&self) -> Option<usize> {
+        self.nav.rank_where(&self.truth, Judgement::Consistent)
+    }
+
     /// The particle filter's resampling and weight-spread counters so far
     /// (`None` for the tree and the single-hypothesis estimators).
     pub fn particle_diagnostics(&self) -> Option<ParticleDiagnostics> {
@@ -546,7 +552,7 @@ impl<'a> Flight<'a> {
             final_hypotheses: self.nav.len(),
             true_hypothesis_survived: true_rank.is_some(),
             true_hypothesis_rank: true_rank,
-            consistent_hypothesis_rank: self.nav.rank_where(&self.truth, Judgement::Consistent),
+            consistent_hypothesis_rank: self.consistent_rank(),
             ml_terms: self.nav.ml_terms(),
             detections: self.survey_detections + self.seek_detections,
             survey_detections: self.survey_detections,
@@ -602,7 +608,7 @@ impl<'a> Flight<'a> {
             hypotheses: self.nav.len(),
             ml_associations: self.nav.associations_at(s.step).map(<[Association]>::to_vec).unwrap_or_default(),
             true_rank: self.true_rank(),
-            consistent_rank: self.nav.rank_where(&self.truth, Judgement::Consistent),
+            consistent_rank: self.consistent_rank(),
             decision: s.decision.clone(),
         }
     }
