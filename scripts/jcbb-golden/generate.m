@@ -6,7 +6,7 @@
 % REFERENCE implementation of Neira & Tardos' JCBB (and its nearest neighbour)
 % on each, and writes the inputs and the reference's answers as one CSV line per
 % case (format: fixtures/jcbb/README.md). The Rust test
-% crates/baselines/tests/golden.rs reads the file and checks that naps-baselines
+% crates/baselines/tests/it/golden.rs reads the file and checks that naps-baselines
 % gives the same pairings.
 %
 % The reference is NOT part of this repository. It is public MATLAB code:

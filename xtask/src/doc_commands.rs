@@ -3,8 +3,8 @@
 //! `bench::parse`, `stress::parse`, `package::parse`): a documented task or flag that is
 //! renamed or removed fails here. Nothing is run — the tasks take minutes.
 //! The `naps …` lines are checked, and the cheap ones run, by
-//! crates/cli/tests/doc_commands.rs; both use the extractor
-//! crates/cli/tests/support/doc_commands.rs.
+//! crates/cli/tests/it/doc_commands.rs; both use the extractor
+//! crates/cli/tests/it/support/doc_commands.rs.
 #![allow(clippy::unwrap_used)]
 
 use crate::doc_extract::{DocCommand, Program, doc_files, help_commands, markdown_commands};

@@ -13,7 +13,7 @@ mod bench;
 mod doc_commands;
 /// The documentation's command lines, shared with naps-cli's test.
 #[cfg(test)]
-#[path = "../../crates/cli/tests/support/doc_commands.rs"]
+#[path = "../../crates/cli/tests/it/support/doc_commands.rs"]
 mod doc_extract;
 /// The names in a sweep's output directory (naps-sweep's one copy; xtask
 /// depends on no NAPS crate, so it compiles the dependency-free file).

@@ -130,7 +130,7 @@ impl<I: Innovations> Search<'_, I> {
 /// `pairings so far + measurements left that have a candidate ≤ best ⇒ cut`.
 /// Ties as `config.ties` says. The bound cuts only subtrees that cannot
 /// replace the best, so the answer is the one an exhaustive search in the
-/// same order would give (`tests/properties.rs`).
+/// same order would give (`tests/it/properties.rs`).
 ///
 /// ```
 /// use naps_baselines::{Compatibility, JcbbConfig, MatrixPrediction, jcbb};

@@ -65,7 +65,7 @@
 //! does from `2k − 2` to `2k` degrees of freedom, an assignment can pass the
 //! joint gate while a prefix of it does not; JCBB does not reach it (nor does
 //! the reference). The tree's associator gates the full assignment only, so
-//! its set of assignments is not exactly JCBB's (`tests/properties.rs` pins a
+//! its set of assignments is not exactly JCBB's (`tests/it/properties.rs` pins a
 //! case).
 //!
 //! **Bound.** A node at measurement `j` with `k` pairings can reach at most
@@ -91,7 +91,7 @@
 //!
 //! ## Against the reference implementation
 //!
-//! `tests/golden.rs` replays `fixtures/jcbb/golden.csv`: random small
+//! `tests/it/golden.rs` replays `fixtures/jcbb/golden.csv`: random small
 //! problems solved by the public MATLAB `JCBB.m` / `NN.m` of J. Neira and
 //! J. Tardós (University of Zaragoza; `scripts/jcbb-golden/` says where to get
 //! it and how to regenerate). Two documented differences: the reference does

@@ -12,10 +12,10 @@
 //! the command line's own dependencies — clap, indicatif (progress bars),
 //! ctrlc (interrupts) and mimalloc (the binary's allocator) — are compiled
 //! only by whoever builds the tool, never by a crate that depends on `naps`.
-//! `tests/facade_deps.rs` keeps it that way.
+//! `tests/it/facade_deps.rs` keeps it that way.
 //!
 //! The library target exists for the tests: [`command`] is the real
-//! `clap::Command` of the binary, so that `tests/doc_commands.rs` can parse
+//! `clap::Command` of the binary, so that `tests/it/doc_commands.rs` can parse
 //! every command line the documentation shows without starting a process.
 
 use clap::{Parser, Subcommand};

@@ -1,23 +1,26 @@
 //! `naps regime`: where negative information pays, from the sweeps' per-mission records
-//! (`naps_sweep::regime`; nothing is flown).
+//! (`naps_sweep::regime`; nothing is flown, except by `naps regime lost`).
 
 use super::Failure;
 use super::common::write_atomic;
 use naps_experiment::stats::Z95;
-use naps_sweep::regime::{self, draw, front, map};
+use naps_sweep::regime::{self, draw, front, lineage, map};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `naps regime`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
-Flies nothing: every output is computed from the per-mission CSVs that `naps sweep` wrote
-(docs/OUTPUT.md), so it can be recomputed from committed records. docs/REGIME.md shows the
-results and how they were made.
+map, front and why fly nothing: every output is computed from the per-mission CSVs that
+`naps sweep` wrote (docs/OUTPUT.md), so it can be recomputed from committed records. lost flies
+a sweep's missions again (the same worlds, seeds and records as `naps sweep`), because a record
+keeps whether a consistent hypothesis survived, not how the last one died. docs/REGIME.md shows
+the results and how they were made.
 
 Examples:
   naps regime map fixtures/regime/visibility.map.toml --out docs/regime/visibility
   naps regime front --missions pareto.missions.csv --costs docs/regime/cpu-per-mission.csv --out front
-  naps regime why --missions docs/regime/pareto/pareto-hypotheses.missions.csv")]
+  naps regime why --missions docs/regime/pareto/pareto-hypotheses.missions.csv
+  naps regime lost fixtures/sweeps/pareto-hypotheses.toml -n 20 --points 0 --out lost")]
 pub(crate) struct Args {
     #[command(subcommand)]
     what: What,
@@ -62,6 +65,27 @@ enum What {
         /// Also write the table as CSV here.
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Why no consistent hypothesis survived: flies a sweep again and splits the taxonomy's
+    /// class (i) by the rule of the tree that removed the last consistent hypothesis (never
+    /// made, the assignment cap, the minimum score, the Bhattacharyya test, the cap H).
+    Lost {
+        /// The sweep file (e.g. fixtures/sweeps/pareto-hypotheses.toml).
+        #[arg(value_name = "SWEEP.toml")]
+        file: PathBuf,
+        /// Missions per point and series (default: the file's n).
+        #[arg(long, short = 'n', value_name = "N")]
+        missions: Option<u64>,
+        /// Only these points (comma-separated indices from 0).
+        #[arg(long, value_delimiter = ',', value_name = "i,j")]
+        points: Option<Vec<usize>>,
+        /// Output stem: OUT.csv (per point and series: the classes, class (i) by rule, the
+        /// median step lost) and OUT.missions.csv (one line per mission whose lineage died).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print what would be flown (a last line `missions N`: points × series × missions) and exit.
+        #[arg(long)]
+        dry_run: bool,
     },
 }
 
@@ -145,5 +169,50 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
             print!("{table}");
             Ok(())
         }
+        What::Lost { file, missions, points, out, dry_run } => {
+            lost(&file, missions, points.as_deref(), out.as_deref(), dry_run)
+        }
     }
+}
+
+/// `naps regime lost`.
+fn lost(
+    file: &Path,
+    missions: Option<u64>,
+    points: Option<&[usize]>,
+    out: Option<&Path>,
+    dry_run: bool,
+) -> Result<(), Failure> {
+    let sweep = naps_sweep::Sweep::from_file(file).map_err(Failure::config)?;
+    let n = missions.unwrap_or(sweep.n);
+    super::run::check_missions(n, 0)?;
+    let selected = super::sweep::select_points(points, sweep.points.len(), file)?;
+    let flights = sweep.flights(selected.len(), n, naps_sweep::Shard::WHOLE);
+    if dry_run {
+        println!(
+            "regime lost {} ({}): {} of {} points x {} series x {n} missions",
+            sweep.name,
+            file.display(),
+            selected.len(),
+            sweep.points.len(),
+            sweep.series.len()
+        );
+        println!("missions {flights}");
+        return Ok(());
+    }
+    let ids: Vec<u64> = (0..n).collect();
+    let bar = super::common::progress_bar(flights, &sweep.name);
+    let mut rows = Vec::new();
+    for &p in &selected {
+        bar.set_message(format!("{} point {}/{}", sweep.name, p + 1, sweep.points.len()));
+        rows.extend(sweep.diagnose_point(p, &ids, &|k| bar.inc(k)).map_err(Failure::runtime)?);
+    }
+    bar.finish_and_clear();
+    let table = lineage::lineage_csv(&rows);
+    if let Some(stem) = out {
+        write_atomic(&with_ext(stem, ".csv"), table.as_bytes())?;
+        write_atomic(&with_ext(stem, ".missions.csv"), lineage::lost_missions_csv(&rows).as_bytes())?;
+    }
+    print!("{table}");
+    Ok(())
 }

@@ -83,6 +83,25 @@ pub(crate) struct Args {
     flight_cache: Option<PathBuf>,
 }
 
+/// The points `--points` names (every point without it), ascending and once each.
+///
+/// # Errors
+/// A point the sweep `file` (of `all` points) does not have.
+pub(crate) fn select_points(points: Option<&[usize]>, all: usize, file: &Path) -> Result<Vec<usize>, Failure> {
+    let Some(list) = points else { return Ok((0..all).collect()) };
+    if let Some(bad) = list.iter().find(|&&p| p >= all) {
+        return Err(Failure::config(format!(
+            "--points {bad}: {} has {all} points (0..{})",
+            file.display(),
+            all.saturating_sub(1)
+        )));
+    }
+    let mut list = list.to_vec();
+    list.sort_unstable();
+    list.dedup();
+    Ok(list)
+}
+
 pub(crate) fn run(args: Args) -> Result<(), Failure> {
     let sweep = Sweep::from_file(&args.file).map_err(Failure::config)?;
     let n = match (args.missions, args.quick) {
@@ -93,22 +112,7 @@ pub(crate) fn run(args: Args) -> Result<(), Failure> {
     super::run::check_missions(n, 0)?;
     let shard = args.shard.unwrap_or(Shard::WHOLE);
     let all = sweep.points.len();
-    let selected: Vec<usize> = match &args.points {
-        None => (0..all).collect(),
-        Some(list) => {
-            if let Some(bad) = list.iter().find(|&&p| p >= all) {
-                return Err(Failure::config(format!(
-                    "--points {bad}: {} has {all} points (0..{})",
-                    args.file.display(),
-                    all.saturating_sub(1)
-                )));
-            }
-            let mut list = list.clone();
-            list.sort_unstable();
-            list.dedup();
-            list
-        }
-    };
+    let selected = select_points(args.points.as_deref(), all, &args.file)?;
     let missions = shard.missions(n);
     let flights = sweep.flights(selected.len(), n, shard);
     if args.dry_run {

@@ -35,7 +35,7 @@ impl SlamState {
     /// with the update's correction subtracted while it is in cache, instead
     /// of a whole copy followed by a whole update. The same subtractions in
     /// the same order per entry, so the result is bit for bit that of
-    /// `clone()` then `update(ji)` (`tests/updated_copy.rs`); the copy has
+    /// `clone()` then `update(ji)` (`tests/it/updated_copy.rs`); the copy has
     /// the room for a few features that a clone has. This is how the tree
     /// builds every surviving child of a parent but the last.
     ///

@@ -395,7 +395,7 @@ pub fn bhattacharyya_distance_pose(
 /// freedom stays below with probability `p` (`chi2_quantile(2, 0.95) ≈ 5.991`).
 ///
 /// Accurate to a relative 2·10⁻¹³ for dof 1…10 and `p` from 10⁻¹² to
-/// `1 − 10⁻¹²` (tested against a double-double reference in `tests/chi2.rs`).
+/// `1 − 10⁻¹²` (tested against a double-double reference in `tests/it/chi2.rs`).
 ///
 /// # Errors
 /// [`GeometryError::OutOfRange`] for `dof = 0` or `p` outside (0, 1).
@@ -468,7 +468,7 @@ pub fn chi2_quantile(dof: usize, p: f64) -> Result<f64, GeometryError> {
 }
 
 /// Newton steps of [`chi2_quantile`]'s refinement at most (from statrs' worst
-/// start seen, see `tests/chi2.rs`, it needs far fewer).
+/// start seen, see `tests/it/chi2.rs`, it needs far fewer).
 const CHI2_MAX_NEWTON_STEPS: usize = 64;
 
 /// Halvings of one Newton step at most: `2⁻⁶⁴` of a step is far below one

@@ -213,7 +213,7 @@ impl HypothesisTree {
 
     /// The same tree, computing every child's NI term before the pruning
     /// instead of only those that can survive it (same results, slower; for
-    /// the test that proves it: `tests/lazy_ni.rs`).
+    /// the test that proves it: `tests/it/lazy_ni.rs`).
     #[doc(hidden)]
     pub fn eager_negative_information(mut self) -> Self {
         self.eager_ni = true;

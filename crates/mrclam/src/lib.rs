@@ -20,7 +20,7 @@
 //! per frame — which has no field for a barcode, a subject or a pose of the
 //! truth; and a [`Labels`] value, per frame and detection index, the barcode
 //! and its [`Subject`] (landmark, robot or unknown), joined by (frame time,
-//! index). [`rejoin`] reverses it; `tests/leak_guard.rs` shows the round trip
+//! index). [`rejoin`] reverses it; `tests/it/leak_guard.rs` shows the round trip
 //! and names every estimator-side field in exhaustive patterns, so adding one
 //! fails to compile there. The ground truth stays in the [`Dataset`].
 //!
@@ -75,7 +75,7 @@
 //! Reading returns a [`MrclamError`] naming the file, the 1-based line, the
 //! field and the text of the first bad line; options out of range are
 //! [`MrclamError::Invalid`]. Nothing panics on any input
-//! (`tests/malformed.rs` feeds arbitrary lines).
+//! (`tests/it/malformed.rs` feeds arbitrary lines).
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
 pub mod calibrate;

@@ -58,7 +58,7 @@
 //!   function, so a high-order rule buys nothing at its discontinuities, and
 //!   the midpoint cells keep every weight positive and local. The mass beyond
 //!   `±k` (`1 − (Σ w_i)²`, 1.1·10⁻⁶ at `k = 5`) is dropped; the error at the
-//!   table's edges is `O(h)` (tests/detection.rs measures it against exact).
+//!   table's edges is `O(h)` (tests/it/detection.rs measures it against exact).
 //!
 //! Every result lies in `[0, max P_D]` and is never NaN; a Gaussian with
 //! non-finite entries gives 0 (the crate's error policy).

@@ -47,7 +47,7 @@
 //! `f64` lanes instead of SSE2's two). Every lane does the comparisons of
 //! [`Sector::contains_local`] on the same values, and Rust never contracts
 //! `a·b + c` into a fused multiply-add, so the count is the same integer on
-//! every CPU (`tests/swept.rs` checks it against the per-point test, bit for
+//! every CPU (`tests/it/swept.rs` checks it against the per-point test, bit for
 //! bit, on random cases; docs/PERFORMANCE.md measured
 //! −13 % of a baseline NAPS mission's instructions).
 //!

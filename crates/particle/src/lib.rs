@@ -76,7 +76,7 @@
 //! of `N(z_j; ẑ_j(x̂), H_x P H_xᵀ + Q_z)` all at the predicted pose would
 //! count the pose uncertainty once per match; for a linear-Gaussian model
 //! the chain is the joint `N(z; ẑ, H_x P H_xᵀ + diag(Q_z))` exactly,
-//! `tests/proposal.rs`.) New features and the NI factor enter as for the
+//! `tests/it/proposal.rs`.) New features and the NI factor enter as for the
 //! motion proposal; the NI factor is evaluated at the drawn pose.
 //!
 //! `R` may grow with range ([`MeasurementNoise`]): at the distance from the
@@ -119,7 +119,7 @@
 //!   and pay `p_new`, and the filter leans on resampling; a particle that
 //!   explains an a-priori feature by a feature of its own can then live on
 //!   by matching it — which is what the explicit negative information
-//!   punishes (`tests/mission.rs` counts it). [`Proposal::Measurement`] is
+//!   punishes (`tests/it/mission.rs` counts it). [`Proposal::Measurement`] is
 //!   the standard answer (FastSLAM 2.0, above).
 //! * **\[choice\] the measurement proposal associates by maximum likelihood**
 //!   per particle and measurement, greedily in measurement order, at the

@@ -18,7 +18,7 @@
 //! which is the information form `Σ ← (H_xᵀ Q_z⁻¹ H_x + Σ⁻¹)⁻¹`, `μ ← μ + Σ
 //! H_xᵀ Q_z⁻¹ ν` by the matrix-inversion lemma (`Σ_new H_xᵀ Q_z⁻¹ = K`), but
 //! needs no `Σ⁻¹`: a zero odometry variance gives a singular `Σ`, and then
-//! the proposal is the prior (tests/proposal.rs checks the two forms agree).
+//! the proposal is the prior (tests/it/proposal.rs checks the two forms agree).
 
 use crate::feature::{self, FeaturePrediction};
 use crate::filter::{Observed, Outcome, cholesky3_psd};

@@ -3,6 +3,39 @@
 use super::*;
 
 impl Sweep {
+    /// Point `point` and each series' prepared configuration there.
+    ///
+    /// # Errors
+    /// [`SweepError::Records`] for a point the sweep does not have; [`SweepError::Mission`] for
+    /// a series whose configuration cannot be prepared.
+    pub(crate) fn prepared(&self, point: usize) -> Result<(&Point, Vec<Prepared>), SweepError> {
+        let p = self.points.get(point).ok_or_else(|| SweepError::Records {
+            origin: self.origin.clone(),
+            message: format!("no point {point}: the sweep has {} points", self.points.len()),
+        })?;
+        let mut preps = Vec::with_capacity(self.series.len());
+        for (s, config) in p.series.iter().enumerate() {
+            preps.push(Prepared::new(config.clone()).map_err(|e| self.mission_error(point, s, e))?);
+        }
+        Ok((p, preps))
+    }
+
+    /// A mission's failure at point `point`, series `series`.
+    pub(crate) fn mission_error(
+        &self,
+        point: usize,
+        series: usize,
+        source: naps_experiment::ExperimentError,
+    ) -> SweepError {
+        SweepError::Mission {
+            file: self.origin.clone(),
+            point,
+            x: self.points.get(point).map(|p| p.x.to_string()).unwrap_or_default(),
+            series: self.series.get(series).map(|s| s.name.clone()).unwrap_or_default(),
+            source: Box::new(source),
+        }
+    }
+
     /// Missions flown (one per mission, point and series) for `n` missions
     /// per point, shard `shard`, at `points` points.
     pub fn flights(&self, points: usize, n: u64, shard: Shard) -> u64 {
@@ -62,21 +95,8 @@ impl Sweep {
         stop: &AtomicBool,
         cache: Option<&FlightCache>,
     ) -> Result<(Vec<MissionRow>, CacheUse), SweepError> {
-        let p = self.points.get(point).ok_or_else(|| SweepError::Records {
-            origin: self.origin.clone(),
-            message: format!("no point {point}: the sweep has {} points", self.points.len()),
-        })?;
-        let fail = |s: usize, source: naps_experiment::ExperimentError| SweepError::Mission {
-            file: self.origin.clone(),
-            point,
-            x: p.x.to_string(),
-            series: self.series[s].name.clone(),
-            source: Box::new(source),
-        };
-        let mut preps = Vec::with_capacity(self.series.len());
-        for (s, config) in p.series.iter().enumerate() {
-            preps.push(Prepared::new(config.clone()).map_err(|e| fail(s, e))?);
-        }
+        let (p, preps) = self.prepared(point)?;
+        let fail = |s: usize, e| self.mission_error(point, s, e);
         let keys: Vec<FlightKey> = p
             .series
             .iter()

@@ -14,13 +14,12 @@
 //! [`LiveStep::alive`]).
 
 use super::judge::{Judgement, judge_hypothesis};
+use super::lineage::{TrueLost, why_lost};
 use super::{Flight, FlightStep, MissionRecord, Trace, mat3_row_major};
 use crate::estimator::Estimator;
 use crate::tree_config::Prepared;
 use naps_geometry::{Footprint, Gaussian2, Pose2};
-use naps_hypotheses::{
-    Association, FeatureEvidence, FeatureOrigin, Hypothesis, HypothesisTree, Pruning, ScoreTerms, StepAssociations,
-};
+use naps_hypotheses::{Association, FeatureEvidence, FeatureOrigin, Hypothesis, ScoreTerms, StepAssociations};
 use naps_scenario::World;
 use naps_scenario::rng::MissionSeed;
 
@@ -105,106 +104,6 @@ pub struct LiveTrace {
     pub true_lost: Option<TrueLost>,
 }
 
-/// Which rule of the tree's step removed the true association history.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LostBy {
-    /// Its child was never made: a gate (individual or joint χ²) rejected a true pairing.
-    Gated,
-    /// Its child was never made: the enumeration stopped at `estimator.max_assignments`.
-    AssignmentCap,
-    /// Its child scored below `estimator.min_score`.
-    MinScore,
-    /// Its child's pose was too like a higher-ranked survivor's (BC > χ_B).
-    Bhattacharyya,
-    /// Its child ranked beyond the cap `H` on live hypotheses.
-    HypothesisCap,
-    /// The step's pruning as a whole (no one rule alone).
-    Pruning,
-}
-
-/// The step at which the true history was lost, and why (found by stepping
-/// copies of the tree before that step with the pruning rules switched on
-/// one after another, in the order the tree applies them).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct TrueLost {
-    /// The step (1-based).
-    pub step: u32,
-    /// The rule.
-    pub by: LostBy,
-    /// The numbers behind it, in words (rank, score, coefficient …).
-    pub detail: String,
-}
-
-/// Why `before`'s step `s` lost the true history (`truth` includes the step).
-fn why_lost(before: &HypothesisTree, s: &FlightStep, truth: &super::judge::Truth) -> TrueLost {
-    let p = before.pruning();
-    let run = |pruning: Pruning| {
-        let mut t = before.with_pruning(pruning);
-        t.step(&s.control, &s.odometry_cov, &s.scan).ok().map(|_| t)
-    };
-    let find = |t: &HypothesisTree| t.hypotheses().iter().position(|h| judge_hypothesis(h, truth, Judgement::Exact));
-    let lost = |by, detail: String| TrueLost { step: s.step, by, detail };
-    let none = Pruning::none(p.max_assignments);
-    let Some(all) = run(none) else { return lost(LostBy::Pruning, "the unpruned step failed".into()) };
-    let Some(r) = find(&all) else {
-        let wider = run(Pruning::none(p.max_assignments.saturating_mul(64)));
-        if wider.as_ref().and_then(&find).is_some() {
-            return lost(
-                LostBy::AssignmentCap,
-                format!("its child was never made: the enumeration stopped at {} joint assignments", p.max_assignments),
-            );
-        }
-        return lost(LostBy::Gated, "its child was never made: a gate rejected one of the true pairings".into());
-    };
-    let child = &all.hypotheses()[r];
-    let with_min = Pruning { min_score: p.min_score, ..none };
-    if run(with_min).as_ref().and_then(&find).is_none() {
-        return lost(
-            LostBy::MinScore,
-            format!("its child scored {:.3}, below the minimum score {}", child.rank_score(), p.min_score),
-        );
-    }
-    let with_bc = Pruning { bhattacharyya_threshold: p.bhattacharyya_threshold, ..with_min };
-    match run(with_bc) {
-        Some(t) if find(&t).is_none() => {
-            // The survivor it was merged into: the best-ranked one above χ_B.
-            let similar = t.hypotheses().iter().enumerate().find_map(|(k, h)| {
-                let bc = naps_geometry::bhattacharyya_coefficient_pose(
-                    &child.robot(),
-                    &child.robot_cov(),
-                    &h.robot(),
-                    &h.robot_cov(),
-                )
-                .ok()?;
-                (bc > p.bhattacharyya_threshold && h.rank_score() >= child.rank_score()).then_some((k, bc))
-            });
-            let detail = match similar {
-                Some((k, bc)) => format!(
-                    "its child (score {:.3}) was pruned by the Bhattacharyya test: its pose was too like that of the \
-                     child ranked {k} before the cap (BC = {bc:.3} > χ_B = {})",
-                    child.rank_score(),
-                    p.bhattacharyya_threshold
-                ),
-                None => format!("its child was pruned by the Bhattacharyya test (χ_B = {})", p.bhattacharyya_threshold),
-            };
-            lost(LostBy::Bhattacharyya, detail)
-        }
-        Some(t) => {
-            let rank = find(&t).unwrap_or(0);
-            lost(
-                LostBy::HypothesisCap,
-                format!(
-                    "its child ranked {rank} (score {:.3}) after the other rules, beyond the cap of {} hypotheses",
-                    child.rank_score(),
-                    p.max_hypotheses
-                ),
-            )
-        }
-        None => lost(LostBy::Pruning, "the step failed with the Bhattacharyya test alone".into()),
-    }
-}
-
 /// Flies one mission as [`super::fly`] does (the same record and trace) and
 /// records every live hypothesis at every step.
 ///
@@ -233,7 +132,7 @@ pub fn fly_live(
         if let Some(before) = &before
             && flight.nav.rank_where(&flight.truth, Judgement::Exact).is_none()
         {
-            true_lost = Some(why_lost(before, &s, &flight.truth));
+            true_lost = Some(why_lost(before, &s, &flight.truth, Judgement::Exact));
         }
         steps.push(flight.trace_step(&s));
         live.push(recorder.record(&flight, &s));

@@ -41,12 +41,14 @@
 //! even though their trajectories differ: their outcomes are paired.
 
 mod judge;
+mod lineage;
 mod live;
 mod navigator;
 pub use navigator::{Navigator, Single, StepFailure};
 mod particles;
 
-pub use live::{Evidence, FeatureEstimate, LiveHypothesis, LiveStep, LiveTrace, LostBy, TrueLost, fly_live};
+pub use lineage::{LostBy, TrueLost, fly_lineage};
+pub use live::{Evidence, FeatureEstimate, LiveHypothesis, LiveStep, LiveTrace, fly_live};
 pub use particles::{ParticleDiagnostics, Particles};
 
 use crate::estimator::Estimator;

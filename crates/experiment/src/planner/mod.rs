@@ -21,7 +21,7 @@
 //!
 //! The planner reads only a [`Belief`] (made from the tree) and a [`PlannerInput`] (the target's
 //! index, the survey's remaining waypoints, the steps explored): neither can hold the world, so
-//! the planner cannot see the truth (`tests/planner.rs` checks it by flying worlds that differ
+//! the planner cannot see the truth (`tests/it/planner.rs` checks it by flying worlds that differ
 //! only in the truth). [`reference`] is the slow reference it is validated against: it steps
 //! clones of the tree on the scans each hypothesis predicts.
 

@@ -15,7 +15,7 @@
 //! cap prune when its lower bound reaches the minimum score, a minimum-score
 //! prune when its upper bound does not — either way without the term.
 //!
-//! The answer is the eager one, bit for bit (`tests/lazy_ni.rs`): a deferred
+//! The answer is the eager one, bit for bit (`tests/it/lazy_ni.rs`): a deferred
 //! term is computed later by the same code on the same inputs; the term is
 //! always finite and never fails (it fails only for a feature the state does
 //! not hold, and a parent whose feature list and state disagree is scored

@@ -22,7 +22,9 @@
 //!   (i) no consistent hypothesis alive at the end, (ii) a consistent one alive but not the ML,
 //!   (iii) the ML consistent but the seek missed — read from the record's
 //!   `consistent_rank` (a hypothesis that never matched a detection to a feature it did not come
-//!   from; `naps_experiment::mission::MissionRecord`).
+//!   from; `naps_experiment::mission::MissionRecord`); and class (i) split by the rule of the
+//!   tree that removed the last consistent hypothesis ([`lineage`], which flies the missions
+//!   again: a record does not keep how its lineage died).
 //!
 //! The CLI's `naps regime` writes these files; docs/REGIME.md reads them.
 
@@ -33,6 +35,7 @@ use std::fmt::Write as _;
 
 pub mod draw;
 pub mod front;
+pub mod lineage;
 pub mod map;
 #[cfg(test)]
 mod tests;

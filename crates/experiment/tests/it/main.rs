@@ -1,0 +1,14 @@
+//! The integration tests of this crate in one binary: each module is one test file (one
+//! binary per crate — every test binary compiled proptest and the generic code again and
+//! linked the whole stack; docs/PERFORMANCE.md, issue 25).
+#![allow(clippy::panic, clippy::unwrap_used)]
+
+mod atomic;
+mod baselines;
+mod explain_negative;
+mod lineage;
+mod mission;
+mod planner;
+mod random_configs;
+mod regressions;
+mod tree_baseline;
