@@ -31,8 +31,8 @@
 //!
 //! [`fly_lineage`] flies the mission once as [`super::fly`] does, judging the live hypotheses
 //! at every step (the record is the same value); a mission whose consistent lineage died is
-//! flown a second time up to the step before `L`, the tree copied there and stepped four more
-//! times. No tree is copied on the way.
+//! flown a second time up to the step before `L`, the tree copied there and stepped up to four
+//! more times. No tree is copied on the way.
 
 use super::judge::{Judgement, Truth, judge_hypothesis};
 use super::{Ending, Flight, FlightStep, MissionRecord};
