@@ -143,7 +143,7 @@ impl Sweep {
                 missions: missions.len() as u64,
             });
         }
-        let mut per_mission = per_mission.into_iter().collect::<Result<Vec<_>, _>>()?;
+        let per_mission = per_mission.into_iter().collect::<Result<Vec<_>, _>>()?;
         let mut used = CacheUse::default();
         for (s, (key, mut stored)) in keys.iter().zip(cached).enumerate() {
             let before = stored.len();
@@ -159,9 +159,8 @@ impl Sweep {
         }
         let x = p.x.to_string();
         let mut rows = Vec::with_capacity(missions.len() * self.series.len());
-        for (s, spec) in self.series.iter().enumerate() {
-            for records in &mut per_mission {
-                let record = std::mem::replace(&mut records[s], placeholder());
+        for (spec, records) in self.series.iter().zip(series_major(per_mission, self.series.len())) {
+            for record in records {
                 rows.push(MissionRow { point, x: x.clone(), series: spec.name.clone(), record });
             }
         }
@@ -356,27 +355,15 @@ impl Sweep {
     }
 }
 
-/// A record to fill a slot that is about to be overwritten.
-fn placeholder() -> MissionRecord {
-    MissionRecord {
-        mission: 0,
-        scorer: Estimator::Pos,
-        success: false,
-        final_distance: 0.0,
-        steps: 0,
-        seek_steps: 0,
-        ending: Ending::Budget,
-        max_hypotheses: 0,
-        final_hypotheses: 0,
-        true_hypothesis_survived: false,
-        true_hypothesis_rank: None,
-        consistent_hypothesis_rank: None,
-        ml_terms: ScoreTerms::default(),
-        detections: 0,
-        survey_detections: 0,
-        seek_detections: 0,
-        survey_steps: 0,
-        survey_steps_seeing: 0,
-        diagnostics: Diagnostics::default(),
+/// Per-mission results (one per series each, in series order) regrouped series by series:
+/// every mission of the first series, in mission order, then the second's, … — the order
+/// every file of a point lists its rows in.
+pub(crate) fn series_major<R>(per_mission: Vec<Vec<R>>, series: usize) -> Vec<Vec<R>> {
+    let mut out: Vec<Vec<R>> = (0..series).map(|_| Vec::with_capacity(per_mission.len())).collect();
+    for results in per_mission {
+        for (list, r) in out.iter_mut().zip(results) {
+            list.push(r);
+        }
     }
+    out
 }

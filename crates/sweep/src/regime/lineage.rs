@@ -7,12 +7,12 @@
 //! worlds, seeds and records, so its class (i) counts are the committed records' — and adds,
 //! per mission whose lineage died, the step and the rule. [`lineage_csv`] counts them.
 
-use super::{Outcome, csv_field, first_seen};
+use super::{Outcome, csv_field, groups, taxonomy_fields, taxonomy_header};
+use crate::run::series_major;
 use crate::{MissionRow, Sweep, SweepError};
 use naps_experiment::mission::{LostBy, TrueLost, fly_lineage};
 use naps_scenario::{MissionSeed, sample_world};
 use rayon::prelude::*;
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 /// One mission flown with the lineage diagnosis.
@@ -59,13 +59,10 @@ impl Sweep {
             .collect::<Result<_, SweepError>>()?;
         let x = p.x.to_string();
         let mut rows = Vec::with_capacity(missions.len() * self.series.len());
-        for (s, spec) in self.series.iter().enumerate() {
-            for flights in &per_mission {
-                let (record, lost) = flights[s].clone();
-                rows.push(LineageRow {
-                    row: MissionRow { point, x: x.clone(), series: spec.name.clone(), record },
-                    lost,
-                });
+        for (spec, flights) in self.series.iter().zip(series_major(per_mission, self.series.len())) {
+            for (record, lost) in flights {
+                let row = MissionRow { point, x: x.clone(), series: spec.name.clone(), record };
+                rows.push(LineageRow { row, lost });
             }
         }
         Ok(rows)
@@ -74,74 +71,67 @@ impl Sweep {
 
 /// The CSV's columns: where, how many, the taxonomy's classes, then class (i) by rule.
 pub fn lineage_columns() -> Vec<String> {
-    let mut c: Vec<String> = ["point", "x", "series", "scorer", "n"].map(String::from).to_vec();
-    c.extend(Outcome::ALL.iter().map(|o| o.as_str().to_string()));
+    let mut c: Vec<String> = taxonomy_header().split(',').map(String::from).collect();
     c.extend(LostBy::ALL.iter().map(|b| format!("lost_by_{}", b.as_str())));
     c.push("median_step_lost".into());
     c.push("successes_without_consistent".into());
     c
 }
 
-/// Per point and series: the taxonomy's four classes ([`Outcome`]), then the missions of class
-/// (i) split by the rule that removed their last consistent hypothesis (`lost_by_*`, summing to
-/// `no_consistent_alive`), the median step at which they died (empty when none did) and the
-/// successful missions that had lost theirs too.
+/// What one (point, series) of [`lineage_csv`] counts.
+#[derive(Default)]
+struct Cell {
+    /// Missions per [`Outcome`].
+    outcomes: [u64; 4],
+    /// Class-(i) missions per [`LostBy`].
+    by: [u64; LostBy::ALL.len()],
+    /// The steps at which the class-(i) missions lost their lineage.
+    steps: Vec<u32>,
+    /// Successful missions that had lost it too.
+    lucky: u64,
+}
+
+/// The median of `steps` as the CSV writes it (empty when there are none).
+fn median(steps: &mut [u32]) -> String {
+    steps.sort_unstable();
+    match steps.len() {
+        0 => String::new(),
+        k if k % 2 == 1 => steps[k / 2].to_string(),
+        k => format!("{}", f64::from(steps[k / 2 - 1] + steps[k / 2]) / 2.0),
+    }
+}
+
+/// Per point and series: the taxonomy's four classes ([`Outcome`]; the same columns and values
+/// as [`super::taxonomy`]), then the missions of class (i) split by the rule that removed their
+/// last consistent hypothesis (`lost_by_*`, summing to `no_consistent_alive`), the median step
+/// at which they died (empty when none did) and the successful missions that had lost theirs too.
 pub fn lineage_csv(rows: &[LineageRow]) -> String {
-    struct Cell {
-        x: String,
-        scorer: String,
-        outcomes: [u64; 4],
-        by: [u64; LostBy::ALL.len()],
-        steps: Vec<u32>,
-        lucky: u64,
-    }
-    let mut cells: BTreeMap<(usize, String), Cell> = BTreeMap::new();
-    for r in rows {
-        let c = cells.entry((r.row.point, r.row.series.clone())).or_insert_with(|| Cell {
-            x: r.row.x.clone(),
-            scorer: r.row.record.scorer.name().to_string(),
-            outcomes: [0; 4],
-            by: [0; LostBy::ALL.len()],
-            steps: Vec::new(),
-            lucky: 0,
-        });
-        let outcome = Outcome::of(&r.row);
-        if let Some(i) = Outcome::ALL.iter().position(|&o| o == outcome) {
-            c.outcomes[i] += 1;
-        }
-        match (&r.lost, outcome) {
-            (Some(l), Outcome::NoConsistent) => {
-                if let Some(i) = LostBy::ALL.iter().position(|&b| b == l.by) {
-                    c.by[i] += 1;
+    let mut groups = groups(
+        rows,
+        |r| &r.row,
+        |c: &mut Cell, r| {
+            let outcome = Outcome::of(&r.row);
+            c.outcomes[outcome.index()] += 1;
+            match (&r.lost, outcome) {
+                (Some(l), Outcome::NoConsistent) => {
+                    if let Some(i) = LostBy::ALL.iter().position(|&b| b == l.by) {
+                        c.by[i] += 1;
+                    }
+                    c.steps.push(l.step);
                 }
-                c.steps.push(l.step);
+                (Some(_), Outcome::Success) => c.lucky += 1,
+                _ => {}
             }
-            (Some(_), Outcome::Success) => c.lucky += 1,
-            _ => {}
-        }
-    }
+        },
+    );
     let mut out = lineage_columns().join(",");
     out.push('\n');
-    let order = first_seen(rows.iter().map(|r| r.row.series.as_str()));
-    let mut seen_points: Vec<usize> = rows.iter().map(|r| r.row.point).collect();
-    seen_points.sort_unstable();
-    seen_points.dedup();
-    for point in seen_points {
-        for &s in &order {
-            let Some(c) = cells.get_mut(&(point, s.to_string())) else { continue };
-            let n: u64 = c.outcomes.iter().sum();
-            let _ = write!(out, "{point},{},{},{},{n}", csv_field(&c.x), csv_field(s), c.scorer);
-            for v in c.outcomes.iter().chain(&c.by) {
-                let _ = write!(out, ",{v}");
-            }
-            c.steps.sort_unstable();
-            let median = match c.steps.len() {
-                0 => String::new(),
-                k if k % 2 == 1 => c.steps[k / 2].to_string(),
-                k => format!("{}", f64::from(c.steps[k / 2 - 1] + c.steps[k / 2]) / 2.0),
-            };
-            let _ = writeln!(out, ",{median},{}", c.lucky);
+    for g in &mut groups {
+        let _ = write!(out, "{}", taxonomy_fields(g, &g.value.outcomes));
+        for v in &g.value.by {
+            let _ = write!(out, ",{v}");
         }
+        let _ = writeln!(out, ",{},{}", median(&mut g.value.steps), g.value.lucky);
     }
     out
 }

@@ -165,6 +165,11 @@ impl Outcome {
         }
     }
 
+    /// Its position in [`Outcome::ALL`] (the CSV's column order).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
     /// The outcome of one mission.
     pub fn of(row: &MissionRow) -> Outcome {
         match (row.record.success, row.record.consistent_hypothesis_rank) {
@@ -176,39 +181,72 @@ impl Outcome {
     }
 }
 
-/// The failure taxonomy of a sweep: per point and series, how many missions ended in each
-/// [`Outcome`]. CSV columns: `point,x,series,scorer,n,` then one count per outcome.
-pub fn taxonomy(rows: &[MissionRow]) -> String {
-    let mut counts: BTreeMap<(usize, String), (String, String, [u64; 4])> = BTreeMap::new();
-    let order = first_seen(rows.iter().map(|r| r.series.as_str()));
-    for r in rows {
-        let e = counts
-            .entry((r.point, r.series.clone()))
-            .or_insert_with(|| (r.x.clone(), r.record.scorer.name().to_string(), [0; 4]));
-        let i = Outcome::ALL.iter().position(|&o| o == Outcome::of(r)).unwrap_or(0);
-        e.2[i] += 1;
+/// The rows of one (point, series), folded into a `C`.
+pub(crate) struct Group<'a, C> {
+    /// The point index.
+    pub point: usize,
+    /// The point's swept value, as written.
+    pub x: &'a str,
+    /// The series' display name.
+    pub series: &'a str,
+    /// The series' scorer.
+    pub scorer: &'static str,
+    /// What `add` made of the group's rows.
+    pub value: C,
+}
+
+/// `items` grouped per (point, series) — points ascending, series in order of first appearance,
+/// the tables' order — each group's items folded into a `C` by `add`.
+pub(crate) fn groups<'a, T, C: Default>(
+    items: &'a [T],
+    row: impl Fn(&'a T) -> &'a MissionRow,
+    mut add: impl FnMut(&mut C, &'a T),
+) -> Vec<Group<'a, C>> {
+    let order = first_seen(items.iter().map(|t| row(t).series.as_str()));
+    let mut by_key: BTreeMap<(usize, usize), Group<'a, C>> = BTreeMap::new();
+    for t in items {
+        let r = row(t);
+        let s = order.iter().position(|&o| o == r.series).unwrap_or(0);
+        let g = by_key.entry((r.point, s)).or_insert_with(|| Group {
+            point: r.point,
+            x: &r.x,
+            series: &r.series,
+            scorer: r.record.scorer.name(),
+            value: C::default(),
+        });
+        add(&mut g.value, t);
     }
+    by_key.into_values().collect()
+}
+
+/// The taxonomy's columns of a group: `point,x,series,scorer,n,` then one count per [`Outcome`]
+/// (no line break; `counts` in [`Outcome::ALL`] order).
+pub(crate) fn taxonomy_fields<C>(g: &Group<'_, C>, counts: &[u64; 4]) -> String {
+    let n: u64 = counts.iter().sum();
+    let mut out = format!("{},{},{},{},{n}", g.point, csv_field(g.x), csv_field(g.series), g.scorer);
+    for c in counts {
+        let _ = write!(out, ",{c}");
+    }
+    out
+}
+
+/// The header of [`taxonomy_fields`].
+pub(crate) fn taxonomy_header() -> String {
     let mut out = String::from("point,x,series,scorer,n");
     for o in Outcome::ALL {
         let _ = write!(out, ",{}", o.as_str());
     }
+    out
+}
+
+/// The failure taxonomy of a sweep: per point and series, how many missions ended in each
+/// [`Outcome`]. CSV columns: `point,x,series,scorer,n,` then one count per outcome.
+pub fn taxonomy(rows: &[MissionRow]) -> String {
+    let groups = groups(rows, |r| r, |c: &mut [u64; 4], r| c[Outcome::of(r).index()] += 1);
+    let mut out = taxonomy_header();
     out.push('\n');
-    for (point, _) in points(rows) {
-        for &s in &order {
-            if let Some((x, scorer, c)) = counts.get(&(point, s.to_string())) {
-                let n: u64 = c.iter().sum();
-                let _ = writeln!(
-                    out,
-                    "{point},{},{},{scorer},{n},{},{},{},{}",
-                    csv_field(x),
-                    csv_field(s),
-                    c[0],
-                    c[1],
-                    c[2],
-                    c[3]
-                );
-            }
-        }
+    for g in &groups {
+        let _ = writeln!(out, "{}", taxonomy_fields(g, &g.value));
     }
     out
 }
