@@ -7,14 +7,17 @@
 //! ```text
 //! cargo run --release -p naps-devsupport --example particle_chunks -- fly \
 //!     --out DIR --config FILE --counts 200,1000 --estimators pos,naps,pf,pf_naps \
-//!     --missions 1000 --chunk 100 [--seed 1]
+//!     --missions 1000 --chunk 100 [--seed 1] [--from 0]
 //! cargo run --release -p naps-devsupport --example particle_chunks -- summary --out DIR [--svg FILE]
 //! ```
 //!
 //! `fly` goes chunk by chunk (missions `k·chunk … (k+1)·chunk − 1`), for
 //! each chunk every count and estimator, so that a run stopped early leaves
 //! the same missions for every series. The tree estimators (`pos`, `naps`)
-//! do not depend on the particle count and are flown once per chunk. Time
+//! do not depend on the particle count and are flown once per chunk.
+//! `--from F` starts the chunks at mission F instead of 0 (to fill the rest
+//! of a shorter chunk: `--from 50 --missions 100 --chunk 50` writes the
+//! files `…-000050.json`, missions 50 … 99). Time
 //! per mission: wall × threads / missions of the chunk's pass, on a machine
 //! shared with other work (an upper bound). `summary` pairs on the missions
 //! that every file of a count holds (the common chunks) and prints one JSON
@@ -64,7 +67,7 @@ fn fly(args: &[String]) {
     let chunk: u64 = flag(args, "--chunk").unwrap_or("100".into()).parse().unwrap();
     let seed: u64 = flag(args, "--seed").unwrap_or("1".into()).parse().unwrap();
     let threads = rayon::current_num_threads() as f64;
-    let mut first = 0;
+    let mut first: u64 = flag(args, "--from").unwrap_or("0".into()).parse().unwrap();
     while first < missions {
         let end = (first + chunk).min(missions);
         for &count in &counts {
@@ -149,6 +152,16 @@ fn summary(args: &[String]) {
         let e = f["estimator"].as_str().unwrap().to_string();
         let count = if e == "pos" || e == "naps" { 0 } else { f["particles"].as_i64().unwrap() };
         by.entry((count, e)).or_default().insert(f["first"].as_u64().unwrap(), f);
+    }
+    // One series is one configuration and one seed: chunks flown under another are not pooled.
+    for ((count, e), rows) in &by {
+        let mut ids: Vec<_> =
+            rows.values().map(|r| (r["config_fingerprint"].to_string(), r["seed"].to_string())).collect();
+        ids.dedup();
+        if ids.len() > 1 {
+            eprintln!("{}: {e} at {count} particles mixes configurations or seeds {ids:?}", out.display());
+            std::process::exit(1);
+        }
     }
     let key = |count: i64, e: &str| if e == "pos" || e == "naps" { (0, e.to_string()) } else { (count, e.to_string()) };
     let counts: std::collections::BTreeSet<i64> = by.keys().map(|(c, _)| *c).filter(|c| *c > 0).collect();

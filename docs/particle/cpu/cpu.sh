@@ -12,6 +12,8 @@ ins=docs/particle/cpu/instructions.csv
 for spec in "measurement 200 pos docs/particle/measurement.toml" "measurement 200 naps docs/particle/measurement.toml" \
             "measurement 200 pf docs/particle/measurement.toml" "measurement 200 pf_naps docs/particle/measurement.toml" \
             "motion 200 pf /dev/null" "motion 200 pf_naps /dev/null" \
+            "measurement 50 pf docs/particle/measurement-50.toml" "measurement 50 pf_naps docs/particle/measurement-50.toml" \
+            "measurement 100 pf docs/particle/measurement-100.toml" "measurement 100 pf_naps docs/particle/measurement-100.toml" \
             "measurement 500 pf docs/particle/measurement-500.toml" "measurement 500 pf_naps docs/particle/measurement-500.toml" \
             "measurement 1000 pf docs/particle/measurement-1000.toml" "measurement 1000 pf_naps docs/particle/measurement-1000.toml"; do
   set -- $spec
