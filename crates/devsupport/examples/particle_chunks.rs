@@ -67,12 +67,19 @@ fn fly(args: &[String]) {
     let chunk: u64 = flag(args, "--chunk").unwrap_or("100".into()).parse().unwrap();
     let seed: u64 = flag(args, "--seed").unwrap_or("1".into()).parse().unwrap();
     let threads = rayon::current_num_threads() as f64;
+    // One prepared configuration per count, for every chunk.
+    let preps: Vec<(i64, Prepared)> = counts
+        .iter()
+        .map(|&count| {
+            let config = base.clone().with_override("estimator.particles", toml::Value::Integer(count)).unwrap();
+            (count, Prepared::new(config).unwrap())
+        })
+        .collect();
     let mut first: u64 = flag(args, "--from").unwrap_or("0".into()).parse().unwrap();
     while first < missions {
         let end = (first + chunk).min(missions);
-        for &count in &counts {
-            let config = base.clone().with_override("estimator.particles", toml::Value::Integer(count)).unwrap();
-            let prep = Prepared::new(config).unwrap();
+        for (count, prep) in &preps {
+            let count = *count;
             for &estimator in &estimators {
                 let path = file(&out, count, estimator, first);
                 if path.exists() {
@@ -84,7 +91,7 @@ fn fly(args: &[String]) {
                     .map(|mission| {
                         let seed = MissionSeed { master: seed, mission };
                         let world = sample_world(&prep.config, &seed);
-                        let mut flight = Flight::new(&prep, &world, &seed, estimator).unwrap();
+                        let mut flight = Flight::new(prep, &world, &seed, estimator).unwrap();
                         while flight.step().unwrap().is_some() {}
                         (flight.record().success, flight.particle_diagnostics())
                     })
@@ -147,23 +154,23 @@ fn summary(args: &[String]) {
         files.push(serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap());
     }
     // (count, estimator) → first → row; the tree's rows under count 0.
+    let key = |count: i64, e: &str| if e == "pos" || e == "naps" { (0, e.to_string()) } else { (count, e.to_string()) };
     let mut by: BTreeMap<(i64, String), BTreeMap<u64, &Value>> = BTreeMap::new();
     for f in &files {
-        let e = f["estimator"].as_str().unwrap().to_string();
-        let count = if e == "pos" || e == "naps" { 0 } else { f["particles"].as_i64().unwrap() };
-        by.entry((count, e)).or_default().insert(f["first"].as_u64().unwrap(), f);
+        let k = key(f["particles"].as_i64().unwrap(), f["estimator"].as_str().unwrap());
+        by.entry(k).or_default().insert(f["first"].as_u64().unwrap(), f);
     }
     // One series is one configuration and one seed: chunks flown under another are not pooled.
     for ((count, e), rows) in &by {
         let mut ids: Vec<_> =
-            rows.values().map(|r| (r["config_fingerprint"].to_string(), r["seed"].to_string())).collect();
+            rows.values().map(|r| (r["config_fingerprint"].as_str().unwrap_or(""), r["seed"].as_u64())).collect();
+        ids.sort_unstable();
         ids.dedup();
         if ids.len() > 1 {
             eprintln!("{}: {e} at {count} particles mixes configurations or seeds {ids:?}", out.display());
             std::process::exit(1);
         }
     }
-    let key = |count: i64, e: &str| if e == "pos" || e == "naps" { (0, e.to_string()) } else { (count, e.to_string()) };
     let counts: std::collections::BTreeSet<i64> = by.keys().map(|(c, _)| *c).filter(|c| *c > 0).collect();
     let mut rows = Vec::new();
     for count in counts {

@@ -165,7 +165,8 @@ impl Outcome {
         }
     }
 
-    /// Its position in [`Outcome::ALL`] (the CSV's column order).
+    /// Its position in [`Outcome::ALL`] (the CSV's column order): its discriminant, which the
+    /// assertion below keeps equal to it.
     pub fn index(self) -> usize {
         self as usize
     }
@@ -180,6 +181,15 @@ impl Outcome {
         }
     }
 }
+
+// `Outcome::index` is the discriminant: `ALL` must list the variants in declaration order.
+const _: () = {
+    let mut i = 0;
+    while i < Outcome::ALL.len() {
+        assert!(Outcome::ALL[i] as usize == i, "Outcome::ALL is out of declaration order");
+        i += 1;
+    }
+};
 
 /// The rows of one (point, series), folded into a `C`.
 pub(crate) struct Group<'a, C> {
